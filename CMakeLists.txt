@@ -1,0 +1,68 @@
+cmake_minimum_required(VERSION 3.20)
+project(sphark VERSION 0.1.0 LANGUAGES C CXX
+        DESCRIPTION "Smoothed Particle Hydrodynamics for compressible gas on SUNDIALS")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SPHARK_BUILD_TESTS "Build the Boost.Test suite" ON)
+
+# Dependencies: Debian packages only (README "Dependencies").
+#   libsundials-dev libeigen3-dev libboost-test-dev libhdf5-dev libtomlplusplus-dev libcli11-dev
+find_package(SUNDIALS 6.4 REQUIRED COMPONENTS arkode cvode nvecserial)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+
+set(SPHARK_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
+
+# ---- library ------------------------------------------------------------------
+file(GLOB_RECURSE SPHARK_LIB_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
+list(FILTER SPHARK_LIB_SOURCES EXCLUDE REGEX "/src/cli/")
+add_library(sphark ${SPHARK_LIB_SOURCES})
+add_library(sphark::sphark ALIAS sphark)
+target_include_directories(sphark PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:include>)
+target_compile_features(sphark PUBLIC cxx_std_20)
+target_compile_options(sphark PRIVATE ${SPHARK_WARNINGS})
+target_compile_definitions(sphark PRIVATE SPHARK_VERSION="${PROJECT_VERSION}")
+target_link_libraries(sphark
+  PUBLIC SUNDIALS::arkode SUNDIALS::cvode SUNDIALS::nvecserial Eigen3::Eigen OpenMP::OpenMP_CXX
+  PRIVATE tomlplusplus::tomlplusplus ${HDF5_C_LIBRARIES})
+target_include_directories(sphark PRIVATE ${HDF5_C_INCLUDE_DIRS})
+set_target_properties(sphark PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# ---- command ------------------------------------------------------------------
+file(GLOB SPHARK_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
+add_executable(sphark_cli ${SPHARK_CLI_SOURCES})
+set_target_properties(sphark_cli PROPERTIES OUTPUT_NAME sphark)
+target_compile_options(sphark_cli PRIVATE ${SPHARK_WARNINGS})
+target_compile_definitions(sphark_cli PRIVATE SPHARK_VERSION="${PROJECT_VERSION}")
+target_link_libraries(sphark_cli PRIVATE sphark CLI11::CLI11)
+
+# ---- tests ----------------------------------------------------------------------
+if(SPHARK_BUILD_TESTS)
+  enable_testing()
+  find_package(Boost 1.74 REQUIRED COMPONENTS unit_test_framework)
+  file(GLOB SPHARK_TEST_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/tests/test_*.cpp)
+  add_executable(sphark_tests ${PROJECT_SOURCE_DIR}/tests/main.cpp ${SPHARK_TEST_SOURCES})
+  target_compile_options(sphark_tests PRIVATE ${SPHARK_WARNINGS})
+  target_compile_definitions(sphark_tests PRIVATE
+    SPHARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}" BOOST_TEST_DYN_LINK)
+  target_include_directories(sphark_tests PRIVATE ${HDF5_C_INCLUDE_DIRS})
+  target_link_libraries(sphark_tests PRIVATE sphark Boost::unit_test_framework ${HDF5_C_LIBRARIES})
+  # One CTest test per test file: tests/test_NAME.cpp holds BOOST_AUTO_TEST_SUITE(NAME).
+  foreach(src IN LISTS SPHARK_TEST_SOURCES)
+    get_filename_component(stem ${src} NAME_WE)
+    string(REGEX REPLACE "^test_" "" suite ${stem})
+    add_test(NAME ${suite} COMMAND sphark_tests --run_test=${suite} --log_level=test_suite)
+    set_tests_properties(${suite} PROPERTIES LABELS "unit")
+  endforeach()
+endif()

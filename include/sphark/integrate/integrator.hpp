@@ -1,0 +1,92 @@
+// Integrators behind one small interface (DESIGN.md "Integrators"): the hand-rolled RK2
+// (13)–(21) and ARKODE's ERKStep, all on the same Rhs (sphark::rhs), the same CFL step
+// (22)–(24) and the same output schedule.
+#pragma once
+
+#include <sundials/sundials_context.h>
+#include <sundials/sundials_nvector.h>
+
+#include <memory>
+#include <optional>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "sphark/rhs.hpp"
+#include "sphark/scene.hpp"
+
+namespace sphark {
+
+// Work counters of a run so far.
+struct IntegratorCounters {
+  long steps = 0;              // accepted steps
+  long rejected = 0;           // failed attempts (error test or recoverable Rhs failure)
+  long rhs_calls = 0;          // calls of the Rhs the integrator made (ARKODE's nfe for ERKStep)
+  long rhs_evaluations = 0;    // of those, the ones that computed a derivative (cache hits excluded)
+  long stability_limited = 0;  // ARKODE adaptive: steps limited by the CFL step
+  long accuracy_limited = 0;   // ARKODE adaptive: steps limited by the error test
+};
+
+// A run that cannot go on: where and why.
+struct IntegrationError : std::runtime_error {
+  IntegrationError(const std::string& what, double t, long at_step, std::optional<RhsFailure> cause)
+      : std::runtime_error(what), time(t), step(at_step), rhs_failure(std::move(cause)) {}
+  double time;
+  long step;
+  std::optional<RhsFailure> rhs_failure;
+};
+
+// Owns a SUNContext (SUNDIALS ≥ 6 needs one for every vector and solver).
+class SundialsContext {
+ public:
+  SundialsContext();
+  ~SundialsContext();
+  SundialsContext(const SundialsContext&) = delete;
+  SundialsContext& operator=(const SundialsContext&) = delete;
+  operator SUNContext() const { return ctx_; }
+
+ private:
+  SUNContext ctx_ = nullptr;
+};
+
+class Integrator {
+ public:
+  virtual ~Integrator();
+  // One step from time() towards t_stop, never past it (the last step is cut to land on it).
+  // Throws IntegrationError when the step cannot be taken.
+  virtual void step(double t_stop) = 0;
+  virtual IntegratorCounters counters() const = 0;
+  virtual std::string description() const = 0;
+
+  double time() const { return t_; }
+  double last_step() const { return dt_; }
+  // The current state y(time()), StateLayout order.
+  std::span<const double> state() const;
+  const OdeSystem& system() const { return system_; }
+
+ protected:
+  Integrator(OdeSystem& system, std::span<const double> y0, double t0);
+  OdeSystem& system_;
+  SundialsContext ctx_;
+  N_Vector y_ = nullptr;  // owned
+  double t_ = 0.0;
+  double dt_ = 0.0;
+};
+
+// The integrator of the scene's [integrator] settings on `system`, starting at (t0, y0).
+std::unique_ptr<Integrator> make_integrator(const IntegratorSettings& settings, OdeSystem& system,
+                                            std::span<const double> y0, double t0 = 0.0);
+
+// Options that exist for tests: the SUNDIALS 6.4 FSAL workaround can be switched off to
+// show the defect it corrects.
+struct ArkodeOptions {
+  bool fsal_workaround = true;
+};
+std::unique_ptr<Integrator> make_arkode(const IntegratorSettings& settings, OdeSystem& system,
+                                        std::span<const double> y0, double t0, ArkodeOptions options);
+
+// Valid ERK table names (SUNDIALS names plus "midpoint").
+const std::vector<std::string>& erk_table_names();
+
+}  // namespace sphark

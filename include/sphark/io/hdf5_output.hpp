@@ -1,0 +1,133 @@
+// HDF5 output of particle snapshots and per-step diagnostics, with an XDMF
+// companion file so that ParaView can open the run directly, and a reader.
+//
+// File layout ("sphark-1"):
+//   /                      attributes: format = "sphark-1" (string), dimension (int),
+//                                      gamma (double), case (string: the case TOML text)
+//   /snapshots/000000 ...  one group per snapshot, 6-digit zero-padded, in write order;
+//                          attributes time (double), step (int64); datasets
+//                          position, velocity (n x D double), density, internal_energy,
+//                          pressure, mass (n double), id (n int64). n may differ between
+//                          snapshots and may be 0.
+//   /diagnostics           1-D extendible chunked series, one entry per appended row:
+//                          time, dt, mass, energy (double), step, rhs_evals (int64),
+//                          momentum (k x D double).
+//   /xdmf                  helper datasets referenced only by the .xmf file (see
+//                          src/io/xdmf.cpp); not part of the particle data.
+// The XDMF file sits next to the .h5 (xdmf_path_for) and refers to it by basename.
+//
+// Durability: write_snapshot() ends with a global H5Fflush, so a process killed at any
+// later point (even by SIGKILL) leaves a file that opens with every snapshot written so
+// far and every diagnostics row appended before that snapshot.
+//
+// This header deliberately keeps the HDF5 C API (and its types) out: see the pimpl.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace sphark::io {
+
+// Value of the root attribute `format`.
+inline constexpr const char* output_format_name = "sphark-1";
+
+// One snapshot to write. The spans are only read during write_snapshot().
+struct SnapshotData {
+  int dimension = 0;  // must equal the writer's dimension
+  double time = 0.0;
+  std::int64_t step = 0;
+  std::size_t n = 0;  // number of particles
+  std::span<const double> position, velocity;  // n*D, particle-major: x0 y0 x1 y1 ...
+  std::span<const double> density, internal_energy, pressure, mass;  // n
+  std::span<const std::int64_t> id;                                   // n
+};
+
+// One row of the per-step diagnostics; only the first D momentum components are stored.
+struct DiagnosticsRow {
+  double time = 0.0, dt = 0.0;
+  std::int64_t step = 0, rhs_evals = 0;
+  double mass = 0.0;
+  std::array<double, 3> momentum{};
+  double energy = 0.0;
+};
+
+class SnapshotWriter {
+ public:
+  // Creates `path` (and, at the first snapshot, xdmf_path_for(path)).
+  // Throws std::runtime_error naming the path and the reason if the file exists and
+  // `overwrite` is false, or if it cannot be created; std::invalid_argument if
+  // `dimension` is not 1, 2 or 3.
+  SnapshotWriter(const std::string& path, int dimension, double gamma,
+                 const std::string& case_text, bool overwrite);
+  ~SnapshotWriter();  // closes (and flushes); never throws (reports failures on stderr)
+  SnapshotWriter(const SnapshotWriter&) = delete;
+  SnapshotWriter& operator=(const SnapshotWriter&) = delete;
+  SnapshotWriter(SnapshotWriter&&) noexcept;
+  SnapshotWriter& operator=(SnapshotWriter&&) noexcept;  // closes the current file first
+
+  // Writes group /snapshots/NNNNNN, then the diagnostics rows buffered so far, flushes
+  // the file to disk and rewrites the XDMF file (atomically, via rename).
+  // Throws std::invalid_argument (and writes nothing) if the data is inconsistent
+  // (dimension mismatch, a span of the wrong length); std::runtime_error on I/O failure;
+  // std::logic_error after close().
+  void write_snapshot(const SnapshotData& snapshot);
+
+  // Buffers a row in memory; it is written at the next snapshot, flush() or close().
+  void append_diagnostics(const DiagnosticsRow& row);
+
+  // Writes the buffered diagnostics rows and flushes the file to disk. No-op after close().
+  void flush();
+
+  // Writes the buffered rows and closes the file. Idempotent.
+  void close();
+
+  bool is_open() const;
+  std::size_t snapshot_count() const;
+  int dimension() const;
+  const std::string& path() const;
+  const std::string& xdmf_path() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+struct Snapshot {
+  double time = 0.0;
+  std::int64_t step = 0;
+  std::vector<double> position, velocity;  // n*D, particle-major
+  std::vector<double> density, internal_energy, pressure, mass;
+  std::vector<std::int64_t> id;
+  std::size_t size() const { return density.size(); }
+};
+
+struct Diagnostics {
+  std::vector<double> time, dt, mass, energy;
+  std::vector<std::int64_t> step, rhs_evals;
+  std::vector<double> momentum;  // k*D, row-major
+  std::size_t size() const { return time.size(); }
+};
+
+struct OutputFile {
+  std::string format;
+  int dimension = 0;
+  double gamma = 0.0;
+  std::string case_text;
+  std::vector<Snapshot> snapshots;  // in write order
+  Diagnostics diagnostics;
+};
+
+// Reads a whole output file. Throws std::runtime_error naming the file and the problem
+// (missing file, not an HDF5 file, wrong `format` attribute, missing or misshapen
+// dataset or attribute).
+OutputFile read_output(const std::string& path);
+
+// foo/bar.h5 -> foo/bar.xmf (the extension of the last path component is replaced or added).
+std::string xdmf_path_for(const std::string& h5_path);
+
+}  // namespace sphark::io

@@ -1,0 +1,29 @@
+#include "sphark/analysis/shock_tube.hpp"
+
+#include <cmath>
+
+namespace sphark::analysis {
+
+ShockTube shock_tube_of(const Scene& scene) {
+  if (scene.regions.size() != 2)
+    throw CaseError("a shock tube needs exactly 2 regions, the case has " + std::to_string(scene.regions.size()));
+  const Region* a = &scene.regions[0];
+  const Region* b = &scene.regions[1];
+  if (a->min[0] > b->min[0]) std::swap(a, b);
+  if (std::abs(a->max[0] - b->min[0]) > 1e-12 * (scene.domain_max[0] - scene.domain_min[0]))
+    throw CaseError("the two regions do not meet at one plane x = x0");
+  ShockTube st;
+  st.x0 = a->max[0];
+  st.gamma = scene.gamma;
+  st.left = {a->state.density, a->state.velocity[0], a->state.pressure};
+  st.right = {b->state.density, b->state.velocity[0], b->state.pressure};
+  st.solution = solve_riemann(st.left, st.right, st.gamma);
+  return st;
+}
+
+std::pair<double, double> default_window(const Scene& scene, double x0) {
+  const double quarter = 0.25 * (scene.domain_max[0] - scene.domain_min[0]);
+  return {x0 - quarter, x0 + quarter};
+}
+
+}  // namespace sphark::analysis

@@ -1,0 +1,868 @@
+// HDF5 snapshot/diagnostics writer and reader (layout: include/sphark/io/hdf5_output.hpp).
+//
+// Every HDF5 call is checked; a failure becomes a std::runtime_error naming the file, the
+// object and what failed, followed by the most specific message on HDF5's error stack.
+// HDF5's automatic error printing is switched off while any function here runs (and
+// restored afterwards, so other users of the library keep their setting).
+//
+// The file is created with HDF5's default (earliest) format bounds on purpose: with the
+// 1.10 "latest" format the superblock records that a writer has the file open, and a
+// file left by a killed writer then refuses to open until `h5clear -s` is run on it.
+#include "sphark/io/hdf5_output.hpp"
+
+#include <hdf5.h>
+
+#include <algorithm>
+#include <cstring>
+#include <exception>
+#include <filesystem>
+#include <initializer_list>
+#include <iostream>
+#include <numeric>
+#include <set>
+#include <stdexcept>
+#include <string_view>
+#include <utility>
+
+#include "xdmf.hpp"
+
+namespace sphark::io {
+namespace {
+
+// ---------------------------------------------------------------------------------------
+// Errors
+
+herr_t keep_innermost_error(unsigned n, const H5E_error2_t* err, void* client) {
+  // With H5E_WALK_UPWARD the first entry (n == 0) is where the error was detected, which
+  // carries the useful detail (e.g. "errno = 2, error message = 'No such file ...'").
+  if (n == 0 && err != nullptr && err->desc != nullptr) {
+    *static_cast<std::string*>(client) = err->desc;
+  }
+  return 0;
+}
+
+// Returns the most specific message on the current HDF5 error stack and clears it.
+std::string take_hdf5_error() {
+  std::string detail;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, keep_innermost_error, &detail);
+  H5Eclear2(H5E_DEFAULT);
+  return detail;
+}
+
+// Switches HDF5's automatic error printing off for its lifetime.
+class QuietHdf5 {
+ public:
+  QuietHdf5() {
+    if (H5Eget_auto2(H5E_DEFAULT, &func_, &data_) < 0) {
+      func_ = nullptr;
+      data_ = nullptr;
+    }
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  }
+  ~QuietHdf5() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
+  QuietHdf5(const QuietHdf5&) = delete;
+  QuietHdf5& operator=(const QuietHdf5&) = delete;
+
+ private:
+  H5E_auto2_t func_ = nullptr;
+  void* data_ = nullptr;
+};
+
+// Names the file in every error message.
+class Ctx {
+ public:
+  explicit Ctx(std::string file) : file_(std::move(file)) {}
+
+  // A failed HDF5 call: appends HDF5's own explanation.
+  [[noreturn]] void fail(std::string_view what) const {
+    const std::string detail = take_hdf5_error();
+    std::string msg = "sphark::io: '" + file_ + "': " + std::string(what);
+    if (!detail.empty()) msg += ": " + detail;
+    throw std::runtime_error(msg);
+  }
+
+  // A problem found by this code (wrong shape, missing object, ...).
+  [[noreturn]] void fail_plain(std::string_view problem) const {
+    H5Eclear2(H5E_DEFAULT);
+    throw std::runtime_error("sphark::io: '" + file_ + "': " + std::string(problem));
+  }
+
+  hid_t check_id(hid_t id, std::string_view what) const {
+    if (id < 0) fail(what);
+    return id;
+  }
+  void check(herr_t status, std::string_view what) const {
+    if (status < 0) fail(what);
+  }
+
+  const std::string& file() const { return file_; }
+
+ private:
+  std::string file_;
+};
+
+// Owns one HDF5 identifier.
+class Handle {
+ public:
+  using Closer = herr_t (*)(hid_t);
+  Handle() = default;
+  Handle(hid_t id, Closer closer) : id_(id), closer_(closer) {}
+  Handle(const Ctx& ctx, hid_t id, Closer closer, std::string_view what)
+      : id_(ctx.check_id(id, what)), closer_(closer) {}
+  Handle(Handle&& o) noexcept : id_(std::exchange(o.id_, H5I_INVALID_HID)), closer_(o.closer_) {}
+  Handle& operator=(Handle&& o) noexcept {
+    if (this != &o) {
+      reset();
+      id_ = std::exchange(o.id_, H5I_INVALID_HID);
+      closer_ = o.closer_;
+    }
+    return *this;
+  }
+  Handle(const Handle&) = delete;
+  Handle& operator=(const Handle&) = delete;
+  ~Handle() { reset(); }
+
+  hid_t get() const { return id_; }
+  explicit operator bool() const { return id_ >= 0; }
+
+  // Closes, ignoring failure (for destructors and error paths).
+  void reset() noexcept {
+    if (id_ >= 0 && closer_ != nullptr) closer_(id_);
+    id_ = H5I_INVALID_HID;
+  }
+  // Closes and reports the result.
+  herr_t close() noexcept {
+    herr_t status = 0;
+    if (id_ >= 0 && closer_ != nullptr) status = closer_(id_);
+    id_ = H5I_INVALID_HID;
+    return status;
+  }
+
+ private:
+  hid_t id_ = H5I_INVALID_HID;
+  Closer closer_ = nullptr;
+};
+
+std::string shape_text(const std::vector<hsize_t>& dims) {
+  std::string s = "(";
+  for (std::size_t i = 0; i < dims.size(); ++i) {
+    if (i != 0) s += ", ";
+    s += std::to_string(dims[i]);
+  }
+  return s + ")";
+}
+
+// ---------------------------------------------------------------------------------------
+// Writing helpers
+
+Handle scalar_space(const Ctx& ctx) {
+  return Handle(ctx, H5Screate(H5S_SCALAR), H5Sclose, "cannot create a scalar dataspace");
+}
+
+Handle utf8_string_type(const Ctx& ctx) {
+  Handle type(ctx, H5Tcopy(H5T_C_S1), H5Tclose, "cannot create a string datatype");
+  ctx.check(H5Tset_size(type.get(), H5T_VARIABLE), "cannot create a string datatype");
+  ctx.check(H5Tset_cset(type.get(), H5T_CSET_UTF8), "cannot create a string datatype");
+  return type;
+}
+
+void write_numeric_attribute(const Ctx& ctx, hid_t loc, std::string_view where, const char* name,
+                             hid_t file_type, hid_t mem_type, const void* value) {
+  const std::string what = "cannot write attribute '" + std::string(name) + "' of '" +
+                           std::string(where) + "'";
+  Handle space = scalar_space(ctx);
+  Handle attr(ctx, H5Acreate2(loc, name, file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT),
+              H5Aclose, what);
+  ctx.check(H5Awrite(attr.get(), mem_type, value), what);
+  ctx.check(attr.close(), what);
+}
+
+// Variable-length UTF-8: no size limit from the object header, reads as str in h5py.
+void write_string_attribute(const Ctx& ctx, hid_t loc, std::string_view where, const char* name,
+                            const std::string& value) {
+  const std::string what = "cannot write attribute '" + std::string(name) + "' of '" +
+                           std::string(where) + "'";
+  Handle type = utf8_string_type(ctx);
+  Handle space = scalar_space(ctx);
+  Handle attr(ctx, H5Acreate2(loc, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
+              H5Aclose, what);
+  const char* text = value.c_str();
+  ctx.check(H5Awrite(attr.get(), type.get(), &text), what);
+  ctx.check(attr.close(), what);
+}
+
+// ---------------------------------------------------------------------------------------
+// Reading helpers
+
+// H5Lexists on a path whose intermediate groups may be missing (H5Lexists fails then).
+bool path_exists(const Ctx& ctx, hid_t file, const std::string& path) {
+  std::size_t pos = 0;
+  while (pos != std::string::npos) {
+    pos = path.find('/', pos + 1);
+    const std::string prefix = path.substr(0, pos);
+    const htri_t exists = H5Lexists(file, prefix.c_str(), H5P_DEFAULT);
+    if (exists < 0) ctx.fail("cannot look up '" + prefix + "'");
+    if (exists == 0) return false;
+  }
+  return true;
+}
+
+Handle open_group(const Ctx& ctx, hid_t file, const std::string& path) {
+  if (!path_exists(ctx, file, path)) ctx.fail_plain("missing group '" + path + "'");
+  return Handle(ctx, H5Gopen2(file, path.c_str(), H5P_DEFAULT), H5Gclose,
+                "cannot open group '" + path + "'");
+}
+
+Handle open_attribute(const Ctx& ctx, hid_t loc, std::string_view where, const char* name) {
+  const htri_t exists = H5Aexists(loc, name);
+  if (exists < 0) {
+    ctx.fail("cannot look up attribute '" + std::string(name) + "' of '" + std::string(where) + "'");
+  }
+  if (exists == 0) {
+    ctx.fail_plain("missing attribute '" + std::string(name) + "' of '" + std::string(where) + "'");
+  }
+  Handle attr(ctx, H5Aopen(loc, name, H5P_DEFAULT), H5Aclose,
+              "cannot open attribute '" + std::string(name) + "' of '" + std::string(where) + "'");
+  Handle space(ctx, H5Aget_space(attr.get()), H5Sclose, "cannot query attribute");
+  if (H5Sget_simple_extent_npoints(space.get()) != 1) {
+    ctx.fail_plain("attribute '" + std::string(name) + "' of '" + std::string(where) +
+                   "' is not a single value");
+  }
+  return attr;
+}
+
+H5T_class_t type_class(const Ctx& ctx, hid_t type_owner_type) {
+  const H5T_class_t c = H5Tget_class(type_owner_type);
+  if (c == H5T_NO_CLASS) ctx.fail("cannot query a datatype");
+  return c;
+}
+
+template <class T>
+T read_numeric_attribute(const Ctx& ctx, hid_t loc, std::string_view where, const char* name,
+                         hid_t mem_type, H5T_class_t expected_class) {
+  Handle attr = open_attribute(ctx, loc, where, name);
+  Handle type(ctx, H5Aget_type(attr.get()), H5Tclose, "cannot query attribute type");
+  if (type_class(ctx, type.get()) != expected_class) {
+    ctx.fail_plain("attribute '" + std::string(name) + "' of '" + std::string(where) +
+                   "' has the wrong type (expected " +
+                   (expected_class == H5T_FLOAT ? "a floating-point" : "an integer") + " value)");
+  }
+  T value{};
+  ctx.check(H5Aread(attr.get(), mem_type, &value),
+            "cannot read attribute '" + std::string(name) + "' of '" + std::string(where) + "'");
+  return value;
+}
+
+std::string read_string_attribute(const Ctx& ctx, hid_t loc, std::string_view where,
+                                  const char* name) {
+  const std::string what =
+      "cannot read attribute '" + std::string(name) + "' of '" + std::string(where) + "'";
+  Handle attr = open_attribute(ctx, loc, where, name);
+  Handle file_type(ctx, H5Aget_type(attr.get()), H5Tclose, what);
+  if (type_class(ctx, file_type.get()) != H5T_STRING) {
+    ctx.fail_plain("attribute '" + std::string(name) + "' of '" + std::string(where) +
+                   "' is not a string");
+  }
+  const htri_t variable = H5Tis_variable_str(file_type.get());
+  if (variable < 0) ctx.fail(what);
+  Handle mem_type(ctx, H5Tcopy(H5T_C_S1), H5Tclose, what);
+  if (variable > 0) {
+    ctx.check(H5Tset_size(mem_type.get(), H5T_VARIABLE), what);
+    ctx.check(H5Tset_cset(mem_type.get(), H5Tget_cset(file_type.get())), what);
+    char* text = nullptr;
+    ctx.check(H5Aread(attr.get(), mem_type.get(), &text), what);
+    std::string value = text != nullptr ? std::string(text) : std::string();
+    Handle space(ctx, H5Aget_space(attr.get()), H5Sclose, what);
+#if H5_VERSION_GE(1, 12, 0)
+    H5Treclaim(mem_type.get(), space.get(), H5P_DEFAULT, &text);
+#else
+    H5Dvlen_reclaim(mem_type.get(), space.get(), H5P_DEFAULT, &text);
+#endif
+    return value;
+  }
+  const std::size_t size = H5Tget_size(file_type.get());
+  if (size == 0) ctx.fail(what);
+  ctx.check(H5Tset_size(mem_type.get(), size), what);
+  ctx.check(H5Tset_strpad(mem_type.get(), H5T_STR_NULLPAD), what);
+  std::string buffer(size, '\0');
+  ctx.check(H5Aread(attr.get(), mem_type.get(), buffer.data()), what);
+  buffer.resize(std::strlen(buffer.c_str()));
+  return buffer;
+}
+
+constexpr hsize_t any_extent = static_cast<hsize_t>(-1);
+
+// Reads a whole dataset after checking its rank, extents (any_extent: not checked) and
+// type class; returns its extents through `dims_out` when given.
+template <class T>
+std::vector<T> read_array(const Ctx& ctx, hid_t file, const std::string& path, hid_t mem_type,
+                          H5T_class_t expected_class, std::initializer_list<hsize_t> expected,
+                          std::vector<hsize_t>* dims_out = nullptr) {
+  if (!path_exists(ctx, file, path)) ctx.fail_plain("missing dataset '" + path + "'");
+  const std::string what = "cannot read dataset '" + path + "'";
+  Handle dset(ctx, H5Dopen2(file, path.c_str(), H5P_DEFAULT), H5Dclose,
+              "cannot open dataset '" + path + "'");
+  Handle type(ctx, H5Dget_type(dset.get()), H5Tclose, what);
+  if (type_class(ctx, type.get()) != expected_class) {
+    ctx.fail_plain("dataset '" + path + "' has the wrong type (expected " +
+                   (expected_class == H5T_FLOAT ? "floating-point" : "integer") + " values)");
+  }
+  Handle space(ctx, H5Dget_space(dset.get()), H5Sclose, what);
+  const int rank = H5Sget_simple_extent_ndims(space.get());
+  if (rank < 0) ctx.fail(what);
+  std::vector<hsize_t> dims(static_cast<std::size_t>(rank));
+  if (rank > 0) ctx.check(H5Sget_simple_extent_dims(space.get(), dims.data(), nullptr), what);
+
+  bool matches = dims.size() == expected.size();
+  if (matches) {
+    std::size_t i = 0;
+    for (const hsize_t e : expected) {
+      if (e != any_extent && dims[i] != e) matches = false;
+      ++i;
+    }
+  }
+  if (!matches) {
+    std::vector<hsize_t> want(expected);
+    std::string want_text = "(";
+    for (std::size_t i = 0; i < want.size(); ++i) {
+      if (i != 0) want_text += ", ";
+      want_text += want[i] == any_extent ? std::string("*") : std::to_string(want[i]);
+    }
+    want_text += ")";
+    ctx.fail_plain("dataset '" + path + "' has shape " + shape_text(dims) + ", expected " +
+                   want_text);
+  }
+
+  std::size_t count = 1;
+  for (const hsize_t d : dims) count *= static_cast<std::size_t>(d);
+  std::vector<T> values(count);
+  if (count > 0) {
+    ctx.check(H5Dread(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), what);
+  }
+  if (dims_out != nullptr) *dims_out = std::move(dims);
+  return values;
+}
+
+// Names of the links in a group, in numeric order of the (all-digit) snapshot names.
+std::vector<std::string> snapshot_names(const Ctx& ctx, hid_t group) {
+  H5G_info_t info{};
+  ctx.check(H5Gget_info(group, &info), "cannot list group '/snapshots'");
+  std::vector<std::string> names;
+  names.reserve(static_cast<std::size_t>(info.nlinks));
+  for (hsize_t i = 0; i < info.nlinks; ++i) {
+    const ssize_t len =
+        H5Lget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
+    if (len < 0) ctx.fail("cannot list group '/snapshots'");
+    std::string name(static_cast<std::size_t>(len) + 1, '\0');
+    if (H5Lget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size(),
+                           H5P_DEFAULT) < 0) {
+      ctx.fail("cannot list group '/snapshots'");
+    }
+    name.resize(static_cast<std::size_t>(len));
+    const bool digits = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
+      return c >= '0' && c <= '9';
+    });
+    if (!digits) ctx.fail_plain("unexpected object '/snapshots/" + name + "'");
+    names.push_back(std::move(name));
+  }
+  // Numeric order: shorter digit strings first (names have >= 6 digits, 7 past 999999).
+  std::sort(names.begin(), names.end(), [](const std::string& a, const std::string& b) {
+    return a.size() != b.size() ? a.size() < b.size() : a < b;
+  });
+  return names;
+}
+
+// ---------------------------------------------------------------------------------------
+// Diagnostics series
+
+enum Series : std::size_t { kTime, kDt, kStep, kRhsEvals, kMass, kEnergy, kMomentum, kSeriesCount };
+
+struct SeriesSpec {
+  const char* name;
+  bool integer;
+  bool per_dimension;  // k x D instead of k
+};
+
+constexpr SeriesSpec series_spec[kSeriesCount] = {
+    {"time", false, false}, {"dt", false, false},     {"step", true, false},
+    {"rhs_evals", true, false}, {"mass", false, false}, {"energy", false, false},
+    {"momentum", false, true},
+};
+
+constexpr hsize_t diagnostics_chunk_rows = 512;
+
+std::string series_path(std::size_t s) { return std::string("/diagnostics/") + series_spec[s].name; }
+
+}  // namespace
+
+// =======================================================================================
+// SnapshotWriter
+
+struct SnapshotWriter::Impl {
+  Impl(const std::string& p, int d)
+      : ctx(p),
+        path(p),
+        xmf_path(xdmf_path_for(p)),
+        h5_basename(std::filesystem::path(p).filename().string()),
+        dim(d) {}
+
+  Ctx ctx;
+  std::string path, xmf_path, h5_basename;
+  int dim;
+  Handle file;
+  Handle ocpl;  // object creation properties shared by groups and datasets
+  Handle series[kSeriesCount];
+  hsize_t diagnostics_rows = 0;
+  std::vector<DiagnosticsRow> pending;
+  std::set<std::size_t> connectivity_sizes;  // n for which /xdmf/connectivity_<n> exists
+  std::size_t snapshots = 0;
+  std::string xdmf_grids;  // rendered <Grid> elements, one per snapshot
+  bool open = false;
+
+  hid_t f() const { return file.get(); }
+
+  Handle object_properties(hid_t cls) const {
+    Handle plist(ctx, H5Pcreate(cls), H5Pclose, "cannot create a property list");
+    // No modification times in object headers: identical runs give identical files.
+    ctx.check(H5Pset_obj_track_times(plist.get(), 0), "cannot set object properties");
+    return plist;
+  }
+
+  void create_group(const std::string& group_path) const {
+    Handle gcpl = object_properties(H5P_GROUP_CREATE);
+    Handle g(ctx, H5Gcreate2(f(), group_path.c_str(), H5P_DEFAULT, gcpl.get(), H5P_DEFAULT),
+             H5Gclose, "cannot create group '" + group_path + "'");
+    ctx.check(g.close(), "cannot close group '" + group_path + "'");
+  }
+
+  // Creates a contiguous dataset of the given extents and writes `data` into it.
+  void write_dataset(const std::string& dset_path, hid_t file_type, hid_t mem_type,
+                     std::initializer_list<hsize_t> extents, const void* data) const {
+    const std::string what = "cannot write dataset '" + dset_path + "'";
+    const std::vector<hsize_t> dims(extents);
+    Handle space(ctx, H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
+                 H5Sclose, what);
+    Handle dset(ctx,
+                H5Dcreate2(f(), dset_path.c_str(), file_type, space.get(), H5P_DEFAULT,
+                           ocpl.get(), H5P_DEFAULT),
+                H5Dclose, "cannot create dataset '" + dset_path + "'");
+    hsize_t count = 1;
+    for (const hsize_t d : dims) count *= d;
+    if (count > 0) {
+      ctx.check(H5Dwrite(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), what);
+    }
+    ctx.check(dset.close(), what);
+  }
+
+  void create_layout(double gamma, const std::string& case_text) {
+    ocpl = object_properties(H5P_DATASET_CREATE);
+
+    write_string_attribute(ctx, f(), "/", "format", output_format_name);
+    write_numeric_attribute(ctx, f(), "/", "dimension", H5T_STD_I32LE, H5T_NATIVE_INT, &dim);
+    write_numeric_attribute(ctx, f(), "/", "gamma", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &gamma);
+    write_string_attribute(ctx, f(), "/", "case", case_text);
+
+    create_group("/snapshots");
+    create_group("/diagnostics");
+    create_group(detail::xdmf_group_path);
+    {
+      Handle g(ctx, H5Gopen2(f(), detail::xdmf_group_path, H5P_DEFAULT), H5Gclose,
+               "cannot open group '/xdmf'");
+      write_string_attribute(
+          ctx, g.get(), detail::xdmf_group_path, "description",
+          "Helper datasets referenced only by the XDMF (.xmf) file next to this one; "
+          "not part of the particle data.");
+    }
+    if (dim == 1) create_group(detail::xdmf_padded_position_group_path);
+
+    // Diagnostics: chunked, extendible along the first axis.
+    for (std::size_t s = 0; s < kSeriesCount; ++s) {
+      const std::string p = series_path(s);
+      const int rank = series_spec[s].per_dimension ? 2 : 1;
+      const hsize_t cols = static_cast<hsize_t>(dim);
+      const hsize_t dims[2] = {0, cols};
+      const hsize_t maxdims[2] = {H5S_UNLIMITED, cols};
+      const hsize_t chunk[2] = {diagnostics_chunk_rows, cols};
+      Handle space(ctx, H5Screate_simple(rank, dims, maxdims), H5Sclose,
+                   "cannot create dataset '" + p + "'");
+      Handle dcpl = object_properties(H5P_DATASET_CREATE);
+      ctx.check(H5Pset_chunk(dcpl.get(), rank, chunk), "cannot create dataset '" + p + "'");
+      const hid_t file_type = series_spec[s].integer ? H5T_STD_I64LE : H5T_IEEE_F64LE;
+      series[s] = Handle(ctx,
+                         H5Dcreate2(f(), p.c_str(), file_type, space.get(), H5P_DEFAULT,
+                                    dcpl.get(), H5P_DEFAULT),
+                         H5Dclose, "cannot create dataset '" + p + "'");
+    }
+  }
+
+  void flush_file() const {
+    ctx.check(H5Fflush(f(), H5F_SCOPE_GLOBAL), "cannot flush the file");
+  }
+
+  // Appends k rows (cols values each) to series s.
+  void append_series(std::size_t s, hid_t mem_type, hsize_t k, const void* data) const {
+    const std::string what = "cannot append to dataset '" + series_path(s) + "'";
+    const bool two_d = series_spec[s].per_dimension;
+    const int rank = two_d ? 2 : 1;
+    const hsize_t cols = static_cast<hsize_t>(dim);
+    const hsize_t new_dims[2] = {diagnostics_rows + k, cols};
+    const hsize_t start[2] = {diagnostics_rows, 0};
+    const hsize_t count[2] = {k, cols};
+    const hid_t dset = series[s].get();
+    ctx.check(H5Dset_extent(dset, new_dims), what);
+    Handle file_space(ctx, H5Dget_space(dset), H5Sclose, what);
+    ctx.check(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start, nullptr, count, nullptr),
+              what);
+    Handle mem_space(ctx, H5Screate_simple(rank, count, nullptr), H5Sclose, what);
+    ctx.check(H5Dwrite(dset, mem_type, mem_space.get(), file_space.get(), H5P_DEFAULT, data), what);
+  }
+
+  void write_pending_diagnostics() {
+    if (pending.empty()) return;
+    const std::size_t k = pending.size();
+    const auto rows = static_cast<hsize_t>(k);
+    std::vector<double> real(k);
+    std::vector<std::int64_t> integer(k);
+    const auto put_real = [&](std::size_t s, double DiagnosticsRow::*member) {
+      for (std::size_t i = 0; i < k; ++i) real[i] = pending[i].*member;
+      append_series(s, H5T_NATIVE_DOUBLE, rows, real.data());
+    };
+    const auto put_integer = [&](std::size_t s, std::int64_t DiagnosticsRow::*member) {
+      for (std::size_t i = 0; i < k; ++i) integer[i] = pending[i].*member;
+      append_series(s, H5T_NATIVE_INT64, rows, integer.data());
+    };
+    put_real(kTime, &DiagnosticsRow::time);
+    put_real(kDt, &DiagnosticsRow::dt);
+    put_integer(kStep, &DiagnosticsRow::step);
+    put_integer(kRhsEvals, &DiagnosticsRow::rhs_evals);
+    put_real(kMass, &DiagnosticsRow::mass);
+    put_real(kEnergy, &DiagnosticsRow::energy);
+    const auto d = static_cast<std::size_t>(dim);
+    std::vector<double> momentum(k * d);
+    for (std::size_t i = 0; i < k; ++i) {
+      for (std::size_t c = 0; c < d; ++c) momentum[i * d + c] = pending[i].momentum[c];
+    }
+    append_series(kMomentum, H5T_NATIVE_DOUBLE, rows, momentum.data());
+    // The extents are recomputed from diagnostics_rows, so a retry after a failure part
+    // way through rewrites the same rows rather than misaligning the series.
+    diagnostics_rows += rows;
+    pending.clear();
+  }
+
+  void ensure_connectivity(std::size_t n) {
+    if (connectivity_sizes.count(n) != 0) return;
+    std::vector<std::int64_t> index(n);
+    std::iota(index.begin(), index.end(), std::int64_t{0});
+    write_dataset(detail::connectivity_dataset_path(n), H5T_STD_I64LE, H5T_NATIVE_INT64,
+                  {static_cast<hsize_t>(n)}, index.data());
+    connectivity_sizes.insert(n);
+  }
+
+  void write_snapshot_objects(const SnapshotData& s, std::size_t index) {
+    const std::string group = detail::snapshot_group_path(index);
+    create_group(group);
+    {
+      Handle g(ctx, H5Gopen2(f(), group.c_str(), H5P_DEFAULT), H5Gclose,
+               "cannot open group '" + group + "'");
+      write_numeric_attribute(ctx, g.get(), group, "time", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE,
+                              &s.time);
+      write_numeric_attribute(ctx, g.get(), group, "step", H5T_STD_I64LE, H5T_NATIVE_INT64,
+                              &s.step);
+    }
+    const auto n = static_cast<hsize_t>(s.n);
+    const auto d = static_cast<hsize_t>(dim);
+    write_dataset(group + "/position", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, d}, s.position.data());
+    write_dataset(group + "/velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, d}, s.velocity.data());
+    write_dataset(group + "/density", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n}, s.density.data());
+    write_dataset(group + "/internal_energy", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n},
+                  s.internal_energy.data());
+    write_dataset(group + "/pressure", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n}, s.pressure.data());
+    write_dataset(group + "/mass", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n}, s.mass.data());
+    write_dataset(group + "/id", H5T_STD_I64LE, H5T_NATIVE_INT64, {n}, s.id.data());
+
+    if (dim == 1) {  // see src/io/xdmf.cpp: 1-D geometry needs explicit y = z = 0
+      std::vector<double> xyz(3 * s.n, 0.0);
+      for (std::size_t i = 0; i < s.n; ++i) xyz[3 * i] = s.position[i];
+      write_dataset(detail::padded_position_dataset_path(index), H5T_IEEE_F64LE,
+                    H5T_NATIVE_DOUBLE, {n, 3}, xyz.data());
+    }
+    ensure_connectivity(s.n);
+  }
+
+  // Best effort after a failed write_snapshot_objects: unlink what was created.
+  void remove_partial_snapshot(std::size_t index) noexcept {
+    const std::string group = detail::snapshot_group_path(index);
+    if (H5Lexists(f(), group.c_str(), H5P_DEFAULT) > 0) H5Ldelete(f(), group.c_str(), H5P_DEFAULT);
+    if (dim == 1) {
+      const std::string padded = detail::padded_position_dataset_path(index);
+      if (H5Lexists(f(), padded.c_str(), H5P_DEFAULT) > 0) {
+        H5Ldelete(f(), padded.c_str(), H5P_DEFAULT);
+      }
+    }
+    H5Eclear2(H5E_DEFAULT);
+  }
+
+  void validate(const SnapshotData& s) const {
+    const auto fail = [&](const std::string& problem) {
+      throw std::invalid_argument("sphark::io: '" + path + "': snapshot " +
+                                  std::to_string(snapshots) + ": " + problem);
+    };
+    if (s.dimension != dim) {
+      fail("dimension " + std::to_string(s.dimension) + " does not match the file's dimension " +
+           std::to_string(dim));
+    }
+    const std::size_t nd = s.n * static_cast<std::size_t>(dim);
+    const auto check = [&](const char* name, std::size_t size, std::size_t want) {
+      if (size != want) {
+        fail(std::string(name) + " has " + std::to_string(size) + " values, expected " +
+             std::to_string(want) + " (n = " + std::to_string(s.n) + ")");
+      }
+    };
+    check("position", s.position.size(), nd);
+    check("velocity", s.velocity.size(), nd);
+    check("density", s.density.size(), s.n);
+    check("internal_energy", s.internal_energy.size(), s.n);
+    check("pressure", s.pressure.size(), s.n);
+    check("mass", s.mass.size(), s.n);
+    check("id", s.id.size(), s.n);
+  }
+
+  // Closes every identifier; returns false if closing the file failed.
+  bool close_all() noexcept {
+    for (Handle& h : series) h.reset();
+    ocpl.reset();
+    open = false;
+    return file.close() >= 0;
+  }
+};
+
+SnapshotWriter::SnapshotWriter(const std::string& path, int dimension, double gamma,
+                               const std::string& case_text, bool overwrite) {
+  if (dimension < 1 || dimension > 3) {
+    throw std::invalid_argument("sphark::io: '" + path + "': dimension must be 1, 2 or 3, not " +
+                                std::to_string(dimension));
+  }
+  auto impl = std::make_unique<Impl>(path, dimension);
+  if (path.empty() || impl->xmf_path == path) {
+    throw std::invalid_argument("sphark::io: '" + path +
+                                "': not a usable output path (it must not be empty or end in .xmf)");
+  }
+  QuietHdf5 quiet;
+  const auto refuse = [&](const std::string& reason) {
+    throw std::runtime_error("sphark::io: cannot create '" + path + "': " + reason);
+  };
+  std::error_code ec;
+  const std::filesystem::path fs_path(path);
+  if (!overwrite && std::filesystem::exists(fs_path, ec)) {
+    refuse("the file already exists (and overwrite is false)");
+  }
+  const std::filesystem::path parent = fs_path.parent_path();
+  if (!parent.empty() && !std::filesystem::is_directory(parent, ec)) {
+    refuse("directory '" + parent.string() + "' does not exist");
+  }
+  // EXCL as well as the check above, so that a file appearing in between is not clobbered.
+  const hid_t id = H5Fcreate(path.c_str(), overwrite ? H5F_ACC_TRUNC : H5F_ACC_EXCL, H5P_DEFAULT,
+                             H5P_DEFAULT);
+  if (id < 0) {
+    const std::string detail = take_hdf5_error();
+    refuse(detail.empty() ? std::string("HDF5 could not create the file") : detail);
+  }
+  impl->file = Handle(id, H5Fclose);
+  try {
+    impl->create_layout(gamma, case_text);
+    impl->flush_file();
+  } catch (...) {
+    impl->close_all();
+    std::filesystem::remove(fs_path, ec);
+    throw;
+  }
+  impl->open = true;
+  // A companion left by an earlier run would describe snapshots this file does not have.
+  std::filesystem::remove(impl->xmf_path, ec);
+  impl_ = std::move(impl);
+}
+
+SnapshotWriter::~SnapshotWriter() {
+  if (!impl_ || !impl_->open) return;
+  try {
+    close();
+  } catch (const std::exception& e) {
+    std::cerr << "sphark::io: error while closing '" << impl_->path << "': " << e.what() << '\n';
+  } catch (...) {
+    std::cerr << "sphark::io: unknown error while closing '" << impl_->path << "'\n";
+  }
+}
+
+SnapshotWriter::SnapshotWriter(SnapshotWriter&&) noexcept = default;
+
+SnapshotWriter& SnapshotWriter::operator=(SnapshotWriter&& other) noexcept {
+  if (this != &other) {
+    SnapshotWriter old(std::move(*this));  // closed by its destructor
+    impl_ = std::move(other.impl_);
+  }
+  return *this;
+}
+
+void SnapshotWriter::write_snapshot(const SnapshotData& snapshot) {
+  if (!impl_ || !impl_->open) throw std::logic_error("sphark::io: write_snapshot on a closed writer");
+  Impl& im = *impl_;
+  im.validate(snapshot);
+  QuietHdf5 quiet;
+  const std::size_t index = im.snapshots;
+  try {
+    im.write_snapshot_objects(snapshot, index);
+  } catch (...) {
+    im.remove_partial_snapshot(index);
+    throw;
+  }
+  ++im.snapshots;
+  // Each grid is rendered once; the whole document is rewritten (and renamed into place)
+  // every time, which costs O(snapshots) bytes per snapshot: ~1.6 kB per grid.
+  im.xdmf_grids += detail::render_xdmf_grid(
+      im.h5_basename, im.dim, detail::XdmfGrid{index, snapshot.time, snapshot.step, snapshot.n});
+  im.write_pending_diagnostics();
+  im.flush_file();
+  detail::write_file_atomically(im.xmf_path, detail::render_xdmf_document(im.xdmf_grids));
+}
+
+void SnapshotWriter::append_diagnostics(const DiagnosticsRow& row) {
+  if (!impl_ || !impl_->open) {
+    throw std::logic_error("sphark::io: append_diagnostics on a closed writer");
+  }
+  impl_->pending.push_back(row);
+}
+
+void SnapshotWriter::flush() {
+  if (!impl_ || !impl_->open) return;
+  QuietHdf5 quiet;
+  impl_->write_pending_diagnostics();
+  impl_->flush_file();
+}
+
+void SnapshotWriter::close() {
+  if (!impl_ || !impl_->open) return;
+  QuietHdf5 quiet;
+  Impl& im = *impl_;
+  std::exception_ptr error;
+  try {
+    im.write_pending_diagnostics();
+  } catch (...) {
+    error = std::current_exception();
+  }
+  const bool closed = im.close_all();
+  if (error) std::rethrow_exception(error);
+  if (!closed) im.ctx.fail("cannot close the file");
+}
+
+bool SnapshotWriter::is_open() const { return impl_ && impl_->open; }
+std::size_t SnapshotWriter::snapshot_count() const { return impl_ ? impl_->snapshots : 0; }
+int SnapshotWriter::dimension() const { return impl_ ? impl_->dim : 0; }
+
+const std::string& SnapshotWriter::path() const {
+  static const std::string none;
+  return impl_ ? impl_->path : none;
+}
+
+const std::string& SnapshotWriter::xdmf_path() const {
+  static const std::string none;
+  return impl_ ? impl_->xmf_path : none;
+}
+
+// =======================================================================================
+// Reader
+
+OutputFile read_output(const std::string& path) {
+  QuietHdf5 quiet;
+  const Ctx ctx(path);
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) ctx.fail_plain("no such file");
+  if (std::filesystem::is_directory(path, ec)) ctx.fail_plain("is a directory, not a file");
+#if H5_VERSION_GE(1, 12, 0)
+  const htri_t is_hdf5 = H5Fis_accessible(path.c_str(), H5P_DEFAULT);
+#else
+  const htri_t is_hdf5 = H5Fis_hdf5(path.c_str());
+#endif
+  if (is_hdf5 < 0) ctx.fail("cannot read the file");
+  if (is_hdf5 == 0) ctx.fail_plain("not an HDF5 file");
+  Handle file(ctx, H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose,
+              "cannot open the file");
+  const hid_t f = file.get();
+
+  OutputFile out;
+  {
+    const htri_t has_format = H5Aexists(f, "format");
+    if (has_format < 0) ctx.fail("cannot look up attribute 'format'");
+    if (has_format == 0) ctx.fail_plain("not a sphark output file (no 'format' attribute)");
+  }
+  out.format = read_string_attribute(ctx, f, "/", "format");
+  if (out.format != output_format_name) {
+    ctx.fail_plain("unsupported format '" + out.format + "' (expected '" +
+                   std::string(output_format_name) + "')");
+  }
+  out.dimension = read_numeric_attribute<int>(ctx, f, "/", "dimension", H5T_NATIVE_INT, H5T_INTEGER);
+  if (out.dimension < 1 || out.dimension > 3) {
+    ctx.fail_plain("attribute 'dimension' is " + std::to_string(out.dimension) +
+                   ", expected 1, 2 or 3");
+  }
+  out.gamma = read_numeric_attribute<double>(ctx, f, "/", "gamma", H5T_NATIVE_DOUBLE, H5T_FLOAT);
+  out.case_text = read_string_attribute(ctx, f, "/", "case");
+  const auto d = static_cast<hsize_t>(out.dimension);
+
+  {
+    Handle snapshots = open_group(ctx, f, "/snapshots");
+    const std::vector<std::string> names = snapshot_names(ctx, snapshots.get());
+    snapshots.reset();
+    out.snapshots.reserve(names.size());
+    for (const std::string& name : names) {
+      const std::string group = "/snapshots/" + name;
+      Snapshot s;
+      {
+        Handle g = open_group(ctx, f, group);
+        s.time = read_numeric_attribute<double>(ctx, g.get(), group, "time", H5T_NATIVE_DOUBLE,
+                                                H5T_FLOAT);
+        s.step = read_numeric_attribute<std::int64_t>(ctx, g.get(), group, "step",
+                                                      H5T_NATIVE_INT64, H5T_INTEGER);
+      }
+      std::vector<hsize_t> dims;
+      s.position = read_array<double>(ctx, f, group + "/position", H5T_NATIVE_DOUBLE, H5T_FLOAT,
+                                      {any_extent, d}, &dims);
+      const hsize_t n = dims[0];
+      const auto real = [&](const char* dset, std::initializer_list<hsize_t> shape) {
+        return read_array<double>(ctx, f, group + "/" + dset, H5T_NATIVE_DOUBLE, H5T_FLOAT, shape);
+      };
+      s.velocity = real("velocity", {n, d});
+      s.density = real("density", {n});
+      s.internal_energy = real("internal_energy", {n});
+      s.pressure = real("pressure", {n});
+      s.mass = real("mass", {n});
+      s.id = read_array<std::int64_t>(ctx, f, group + "/id", H5T_NATIVE_INT64, H5T_INTEGER, {n});
+      out.snapshots.push_back(std::move(s));
+    }
+  }
+
+  {
+    Diagnostics& diag = out.diagnostics;
+    std::vector<hsize_t> dims;
+    diag.time = read_array<double>(ctx, f, series_path(kTime), H5T_NATIVE_DOUBLE, H5T_FLOAT,
+                                   {any_extent}, &dims);
+    const hsize_t k = dims[0];
+    const auto real = [&](std::size_t s) {
+      return read_array<double>(ctx, f, series_path(s), H5T_NATIVE_DOUBLE, H5T_FLOAT, {k});
+    };
+    const auto integer = [&](std::size_t s) {
+      return read_array<std::int64_t>(ctx, f, series_path(s), H5T_NATIVE_INT64, H5T_INTEGER, {k});
+    };
+    diag.dt = real(kDt);
+    diag.step = integer(kStep);
+    diag.rhs_evals = integer(kRhsEvals);
+    diag.mass = real(kMass);
+    diag.energy = real(kEnergy);
+    diag.momentum = read_array<double>(ctx, f, series_path(kMomentum), H5T_NATIVE_DOUBLE,
+                                       H5T_FLOAT, {k, d});
+  }
+
+  if (file.close() < 0) ctx.fail("cannot close the file");
+  return out;
+}
+
+}  // namespace sphark::io

@@ -1,0 +1,216 @@
+// Integrators: the hand-rolled RK2 (13)–(21) and ARKODE ERKStep on the same Rhs.
+// - the SUNDIALS 6.4 FSAL defect and its workaround (fails without the workaround);
+// - Rhs evaluations per step;
+// - time-stepping order 2 on a smooth sound wave for rk2, ARKODE midpoint and Heun–Euler;
+// - energy drift shrinking at second order with the Courant number.
+#include <boost/test/unit_test.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <numbers>
+
+#include "sphark/integrate/integrator.hpp"
+#include "sphark/rhs.hpp"
+#include "support.hpp"
+
+using namespace sphark;
+
+namespace {
+
+// y' = λ y component-wise, with a constant "CFL" limit so every integrator takes the same
+// fixed step dt = K × limit.
+class LinearOde final : public OdeSystem {
+ public:
+  explicit LinearOde(std::vector<double> lambda, double limit) : lambda_(std::move(lambda)) { limits_.courant = limit; }
+  int evaluate(double, const double* y, double* ydot) override {
+    for (std::size_t i = 0; i < lambda_.size(); ++i) ydot[i] = lambda_[i] * y[i];
+    ++evaluations_;
+    return 0;
+  }
+  std::size_t state_size() const override { return lambda_.size(); }
+  const std::vector<double>& lambda() const { return lambda_; }
+
+ private:
+  std::vector<double> lambda_;
+};
+
+IntegratorSettings arkode_fixed(const std::string& table, double courant) {
+  IntegratorSettings s;
+  s.method = IntegratorMethod::arkode;
+  s.mode = StepMode::fixed;
+  s.table = table;
+  s.courant = courant;
+  return s;
+}
+
+IntegratorSettings rk2(double courant) {
+  IntegratorSettings s;
+  s.method = IntegratorMethod::rk2;
+  s.courant = courant;
+  return s;
+}
+
+std::vector<double> integrate(Integrator& in, double t_end) {
+  while (in.time() < t_end) in.step(t_end);
+  return {in.state().begin(), in.state().end()};
+}
+
+// Heun's method written out: y* = y + dt f(y); y+ = y + dt/2 (f(y) + f(y*)).
+std::vector<double> hand_heun(const LinearOde& ode, std::vector<double> y, double dt, int steps) {
+  for (int s = 0; s < steps; ++s)
+    for (std::size_t i = 0; i < y.size(); ++i) {
+      const double l = ode.lambda()[i];
+      const double k1 = l * y[i], k2 = l * (y[i] + dt * k1);
+      y[i] = y[i] + dt * (0.5 * k1 + 0.5 * k2);
+    }
+  return y;
+}
+
+double max_rel_diff(const std::vector<double>& a, const std::vector<double>& b) {
+  double m = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) m = std::max(m, std::abs(a[i] - b[i]) / std::max(std::abs(b[i]), 1e-300));
+  return m;
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(integrators)
+
+// SUNDIALS issue #311 (6.4.x): Heun–Euler's last stage time is 1, so ERKStep reuses the last
+// stage derivative f(y*) as the next first stage instead of f(y^{n+1}). With the no-op
+// post-process workaround ERKStep equals a hand-written Heun to round-off; without it, it
+// does not. This test fails if the workaround is removed.
+BOOST_AUTO_TEST_CASE(fsal_defect_workaround) {
+  const double dt = 0.01;
+  const int steps = 50;
+  LinearOde ode({-1.0, -3.0, 0.5}, dt);  // K = 1 → dt = 0.01
+  const std::vector<double> y0 = {1.0, 2.0, -1.0};
+  const auto exact_heun = hand_heun(ode, y0, dt, steps);
+  const double t_end = dt * steps;
+
+  auto fixed = make_arkode(arkode_fixed("ARKODE_HEUN_EULER_2_1_2", 1.0), ode, y0, 0.0, ArkodeOptions{true});
+  const auto with = integrate(*fixed, t_end);
+  BOOST_TEST(fixed->counters().steps == steps);
+  // Round-off of 50 steps of a 2-stage method: 1e-13 relative is generous and still 9 orders
+  // below the defect's effect.
+  BOOST_TEST(max_rel_diff(with, exact_heun) < 1e-13);
+  // 2 evaluations per step plus one: with the workaround ERKStep evaluates f(y^{n+1}) at the
+  // end of every step (the next first stage, whose limits give the next CFL step), so the
+  // evaluations are f(y0), then (stage 2, end of step) per step. No extra CFL evaluation.
+  BOOST_TEST(fixed->counters().rhs_evaluations == 2 * steps + 1);
+
+  auto broken = make_arkode(arkode_fixed("ARKODE_HEUN_EULER_2_1_2", 1.0), ode, y0, 0.0, ArkodeOptions{false});
+  const auto without = integrate(*broken, t_end);
+  // The defect: the stale stage makes the result differ from Heun by far more than round-off
+  // (measured: ~1e-4 relative here, i.e. first-order error).
+  BOOST_TEST(max_rel_diff(without, exact_heun) > 1e-6);
+}
+
+// Every table whose last stage time is 1 is affected; a truly FSAL table (Dormand–Prince) and
+// c_s < 1 tables are not. With the workaround each fixed-step method equals its own order:
+// halving dt divides the error against the exact solution by 2^p.
+BOOST_AUTO_TEST_CASE(fixed_step_tables_reach_their_order) {
+  struct Case {
+    const char* table;
+    int order;
+  };
+  for (const Case& c : {Case{"midpoint", 2}, Case{"ARKODE_HEUN_EULER_2_1_2", 2}, Case{"ARKODE_BOGACKI_SHAMPINE_4_2_3", 3},
+                        Case{"ARKODE_ARK324L2SA_ERK_4_2_3", 3}, Case{"ARKODE_ZONNEVELD_5_3_4", 4},
+                        Case{"ARKODE_SAYFY_ABURUB_6_3_4", 4}}) {
+    double err[2];
+    for (int k = 0; k < 2; ++k) {
+      const double dt = 0.05 / (1 << k);
+      LinearOde ode({-1.0, -2.0}, dt);
+      auto in = make_arkode(arkode_fixed(c.table, 1.0), ode, std::vector<double>{1.0, 1.0}, 0.0, ArkodeOptions{});
+      const auto y = integrate(*in, 1.0);
+      err[k] = std::max(std::abs(y[0] - std::exp(-1.0)), std::abs(y[1] - std::exp(-2.0)));
+    }
+    const double order = std::log2(err[0] / err[1]);
+    // Asymptotic order ± 0.3: at these steps the next term of the error is still visible.
+    BOOST_TEST(std::abs(order - c.order) < 0.3, c.table << ": measured order " << order);
+  }
+}
+
+BOOST_AUTO_TEST_CASE(rk2_equals_hand_written_midpoint_with_two_evaluations_per_step) {
+  const double dt = 0.02;
+  LinearOde ode({-1.0, 2.0}, dt);
+  auto in = make_integrator(rk2(1.0), ode, std::vector<double>{1.0, 1.0});
+  const auto y = integrate(*in, 1.0);
+  std::vector<double> ref = {1.0, 1.0};
+  for (int s = 0; s < 50; ++s)
+    for (std::size_t i = 0; i < 2; ++i) {
+      const double l = ode.lambda()[i];
+      ref[i] = ref[i] + dt * l * (ref[i] + 0.5 * dt * l * ref[i]);
+    }
+  BOOST_TEST(max_rel_diff(y, ref) < 1e-13);
+  BOOST_TEST(in->counters().steps == 50);
+  BOOST_TEST(in->counters().rhs_evaluations == 100);
+}
+
+BOOST_AUTO_TEST_CASE(last_step_lands_on_the_output_time) {
+  LinearOde ode({-1.0}, 0.3);
+  auto in = make_integrator(rk2(1.0), ode, std::vector<double>{1.0});
+  in->step(0.5);
+  BOOST_TEST(in->time() == 0.3);
+  in->step(0.5);
+  BOOST_TEST(in->time() == 0.5);  // cut from 0.3 to 0.2
+}
+
+// Order 2 on the SPH equations themselves: a small-amplitude sound wave (smooth), error
+// against a reference of the same N with a 16× smaller Courant number.
+BOOST_AUTO_TEST_CASE(sph_time_stepping_order_two) {
+  const auto wave = testing::sound_wave(100, 1e-3);
+  const double t_end = 0.3;
+  auto run = [&](const IntegratorSettings& s) {
+    auto sys = make_system(wave.params, wave.constants);
+    auto in = make_integrator(s, *sys, wave.y0);
+    return integrate(*in, t_end);
+  };
+  const auto reference = run(rk2(0.4 / 32));
+  auto error = [&](const std::vector<double>& y) {
+    double e = 0.0;
+    for (std::size_t i = 0; i < y.size(); ++i) e = std::max(e, std::abs(y[i] - reference[i]));
+    return e;
+  };
+  for (const auto& make : {+[](double K) { return rk2(K); }, +[](double K) { return arkode_fixed("midpoint", K); },
+                           +[](double K) { return arkode_fixed("ARKODE_HEUN_EULER_2_1_2", K); }}) {
+    const double e1 = error(run(make(0.4))), e2 = error(run(make(0.2))), e3 = error(run(make(0.1)));
+    const double p1 = std::log2(e1 / e2), p2 = std::log2(e2 / e3);
+    BOOST_TEST_MESSAGE("order " << make(0.1).table << ": errors " << e1 << " " << e2 << " " << e3 << " -> " << p1 << " "
+                                << p2);
+    // The issue's acceptance band for a second-order method.
+    BOOST_TEST((p1 >= 1.8 && p1 <= 2.2), "measured order " << p1);
+    BOOST_TEST((p2 >= 1.8 && p2 <= 2.2), "measured order " << p2);
+  }
+}
+
+// Energy: the Rhs conserves Σ m(½u² + E) exactly in continuous time (antisymmetric pairs), so
+// the drift of a run is the time-stepping error alone and must vanish at least at the
+// method's order 2 as K → 0. On an oscillation it vanishes faster: a 2-stage RK2 has
+// |R(iθ)|² = 1 + θ⁴/4, an energy error O(Δt⁴) per step and O(Δt³) over a run (measured
+// ratios 10.7 and 27 per halving of K, printed by the test). A first-order scheme (ratio
+// 2) or an Rhs that does not conserve energy (no decrease) fails.
+BOOST_AUTO_TEST_CASE(energy_drift_vanishes_at_least_at_second_order_in_courant_number) {
+  const auto wave = testing::sound_wave(100, 0.05, true);
+  auto drift = [&](double K) {
+    auto sys = make_system(wave.params, wave.constants);
+    auto in = make_integrator(rk2(K), *sys, wave.y0);
+    auto energy = [&](std::span<const double> y) {
+      const StateLayout& l = sys->layout();
+      double e = 0.0;
+      for (std::size_t i = 0; i < l.n; ++i)
+        e += wave.constants.mass[i] * (0.5 * y[l.velocity() + i] * y[l.velocity() + i] + y[l.energy() + i]);
+      return e;
+    };
+    const double e0 = energy(in->state());
+    integrate(*in, 0.5);
+    return std::abs(energy(in->state()) - e0) / e0;
+  };
+  const double d1 = drift(0.4), d2 = drift(0.2), d3 = drift(0.1);
+  BOOST_TEST_MESSAGE("energy drift at K = 0.4, 0.2, 0.1: " << d1 << " " << d2 << " " << d3 << "; orders "
+                                                            << std::log2(d1 / d2) << " " << std::log2(d2 / d3));
+  BOOST_TEST(std::log2(d1 / d2) >= 1.8, "ratio " << d1 / d2);
+  BOOST_TEST(std::log2(d2 / d3) >= 1.8, "ratio " << d2 / d3);
+}
+
+BOOST_AUTO_TEST_SUITE_END()

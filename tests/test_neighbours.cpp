@@ -1,0 +1,133 @@
+// The cell list equals brute force: random particle sets in 1D/2D/3D, free and periodic
+// axes, particles packed within 2h of both seams of a periodic axis (SPEC (26)).
+#include <boost/test/unit_test.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <set>
+#include <utility>
+
+#include "sphark/neighbours.hpp"
+
+using namespace sphark;
+
+namespace {
+
+using Pairs = std::set<std::pair<std::size_t, std::size_t>>;
+
+template <int D>
+Pairs brute_force(const std::vector<double>& pos, const std::array<bool, D>& per, const std::array<double, D>& lo,
+                  const std::array<double, D>& hi, double support) {
+  const std::size_t n = pos.size() / D;
+  Pairs p;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j) {
+      double r2 = 0.0;
+      for (int d = 0; d < D; ++d) {
+        double dx = pos[i * D + d] - pos[j * D + d];
+        if (per[d]) {
+          const double L = hi[d] - lo[d];
+          dx -= L * std::round(dx / L);  // minimum image
+        }
+        r2 += dx * dx;
+      }
+      if (r2 < support * support) p.insert({i, j});
+    }
+  return p;
+}
+
+template <int D>
+Pairs cell_list(const std::vector<double>& pos, const std::array<bool, D>& per, const std::array<double, D>& lo,
+                const std::array<double, D>& hi, double support) {
+  CellList<D> cl;
+  cl.configure(per, lo, hi, support);
+  cl.build(pos.data(), pos.size() / D);
+  Pairs p;
+  NeighbourSegment<D> seg[CellList<D>::max_segments];
+  for (std::size_t c = 0; c < cl.cell_count(); ++c) {
+    const int ns = cl.neighbour_segments(c, seg);
+    for (std::uint32_t k = cl.cell_begin(c); k < cl.cell_end(c); ++k)
+      for (int s = 0; s < ns; ++s)
+        for (std::uint32_t j = seg[s].begin; j < seg[s].end; ++j) {
+          double r2 = 0.0;
+          for (int d = 0; d < D; ++d) {
+            const double dx = cl.coordinate(d)[k] - (cl.coordinate(d)[j] + seg[s].shift[d]);
+            r2 += dx * dx;
+          }
+          if (r2 < support * support) {
+            const auto pair = std::make_pair<std::size_t, std::size_t>(cl.order()[k], cl.order()[j]);
+            BOOST_TEST_REQUIRE(!p.count(pair), "pair visited twice");
+            p.insert(pair);
+          }
+        }
+  }
+  return p;
+}
+
+template <int D>
+void compare(std::size_t n, std::array<bool, D> per, unsigned seed, bool crowd_seams) {
+  std::mt19937_64 rng(seed);
+  std::array<double, D> lo, hi;
+  for (int d = 0; d < D; ++d) {
+    lo[d] = -1.0 + 0.1 * d;
+    hi[d] = 1.0 + 0.05 * d;
+  }
+  const double support = 0.35;  // ≥ 3 cells on every periodic axis (length ≥ 2)
+  std::vector<double> pos(n * D);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int d = 0; d < D; ++d) {
+      double x = lo[d] + u(rng) * (hi[d] - lo[d]);
+      if (crowd_seams && i % 2 == 0) {
+        // Within 2h of a seam: [lo, lo + support) or [hi − support, hi).
+        const double s = u(rng) * support;
+        x = i % 4 == 0 ? lo[d] + s : hi[d] - s;
+      }
+      if (!per[d]) x = lo[d] + (x - lo[d]) * 1.7 - 0.4;  // free axes: particles beyond the box
+      if (per[d] && i % 7 == 0) x += (hi[d] - lo[d]) * (i % 3 == 0 ? 1.0 : -2.0);  // unwrapped periodic positions
+      pos[i * D + d] = x;
+    }
+  const auto expect = brute_force<D>(pos, per, lo, hi, support);
+  const auto got = cell_list<D>(pos, per, lo, hi, support);
+  BOOST_TEST(got.size() == expect.size());
+  BOOST_TEST((got == expect));
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(neighbours)
+
+BOOST_AUTO_TEST_CASE(equals_brute_force_free) {
+  compare<1>(400, {false}, 1, false);
+  compare<2>(600, {false, false}, 2, false);
+  compare<3>(800, {false, false, false}, 3, false);
+}
+
+BOOST_AUTO_TEST_CASE(equals_brute_force_periodic_with_seam_particles) {
+  compare<1>(400, {true}, 4, true);
+  compare<2>(600, {true, false}, 5, true);
+  compare<2>(600, {false, true}, 6, true);
+  compare<2>(600, {true, true}, 7, true);
+  compare<3>(900, {true, true, true}, 8, true);
+  compare<3>(900, {false, true, false}, 9, true);
+}
+
+BOOST_AUTO_TEST_CASE(scattered_particles_do_not_blow_up_the_grid) {
+  // Two clusters 10^6 supports apart: the grid enlarges its cells instead of allocating 10^12.
+  std::vector<double> pos;
+  for (int i = 0; i < 50; ++i) {
+    pos.insert(pos.end(), {0.01 * i, 0.02 * i});
+    pos.insert(pos.end(), {1e5 + 0.01 * i, -1e5});
+  }
+  const auto expect = brute_force<2>(pos, {false, false}, {0, 0}, {1, 1}, 0.1);
+  const auto got = cell_list<2>(pos, {false, false}, {0, 0}, {1, 1}, 0.1);
+  BOOST_TEST((got == expect));
+}
+
+BOOST_AUTO_TEST_CASE(too_short_periodic_axis_is_an_error) {
+  CellList<1> cl;
+  BOOST_CHECK_THROW(cl.configure({true}, {0.0}, {1.0}, 0.4), std::invalid_argument);
+}
+
+BOOST_AUTO_TEST_SUITE_END()

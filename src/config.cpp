@@ -116,6 +116,7 @@ const TableSchema particles_schema{
     {
         {.name = "count", .type = Type::integer, .required = true, .lo = at_least(1.0)},
         {.name = "h_factor", .type = Type::number, .lo = above(0.0)},
+        {.name = "smooth_interfaces", .type = Type::boolean},
     }};
 
 const TableSchema viscosity_schema{"[viscosity]",
@@ -849,6 +850,7 @@ void read_particles(const Reader& r, const Scope& root, Scene& scene) {
   r.integer(s, "count", count);
   scene.particle_count = static_cast<std::size_t>(count);
   r.number(s, "h_factor", scene.h_factor);
+  r.boolean(s, "smooth_interfaces", scene.smooth_interfaces);
 }
 
 void read_viscosity(const Reader& r, const Scope& root, Scene& scene) {

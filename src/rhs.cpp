@@ -11,6 +11,7 @@
 #include <nvector/nvector_serial.h>
 #include <omp.h>
 
+#include <chrono>
 #include <cmath>
 #include <stdexcept>
 
@@ -19,6 +20,8 @@
 
 namespace sphark {
 namespace {
+
+using Clock = std::chrono::steady_clock;
 
 // Compile-time features of the pair loop, chosen once from the scene (DESIGN.md principle 2).
 template <bool Viscous, bool Periodic>
@@ -74,10 +77,18 @@ class SphSystem final : public System {
       return 1;
     }
 
+    const auto t0 = Clock::now();
     cells_.build(pos, n);
     gather(vel, rho, ene, gm1, nthreads);
-    const StepLimits lim = pair_loop(nthreads);
-    scatter(vel, ydot, nthreads);
+    const auto t1 = Clock::now();
+    pair_loop(nthreads);
+    const auto t2 = Clock::now();
+    const StepLimits lim = params_.external.any() ? scatter<true>(pos, vel, ydot, nthreads)
+                                                  : scatter<false>(pos, vel, ydot, nthreads);
+    const auto t3 = Clock::now();
+    profile_.build_seconds += std::chrono::duration<double>(t1 - t0).count();
+    profile_.pair_seconds += std::chrono::duration<double>(t2 - t1).count();
+    profile_.total_seconds += std::chrono::duration<double>(t3 - t0).count();
 
     limits_ = lim;
     failure_.reset();
@@ -97,6 +108,7 @@ class SphSystem final : public System {
     for (int d = 0; d < D; ++d) acc_[d].resize(n);
     drho_.resize(n);
     de_.resize(n);
+    mu_max_.resize(n);
     const auto& order = cells_.order();
 #pragma omp parallel for num_threads(nthreads) schedule(static)
     for (std::size_t k = 0; k < n; ++k) {
@@ -110,25 +122,32 @@ class SphSystem final : public System {
     }
   }
 
-  StepLimits pair_loop(int nthreads) {
+  // Per-thread list of the accepted neighbours of one particle (pass 1 → pass 2).
+  struct NeighbourList {
+    std::vector<std::uint32_t> j;
+    std::vector<double> r2;
+    std::array<std::vector<double>, D> dx;
+    void reserve(std::size_t m) {
+      if (j.size() >= m) return;
+      j.resize(m);
+      r2.resize(m);
+      for (auto& v : dx) v.resize(m);
+    }
+  };
+
+  void pair_loop(int nthreads) {
     const double h = params_.h;
     const double support2 = (CubicSpline<D>::support * h) * (CubicSpline<D>::support * h);
     const double inv_h = kernel_.inv_h, g_norm = kernel_.g_norm;
     const double alpha = params_.viscosity.alpha, beta = params_.viscosity.beta;
     const double eps_h2 = params_.viscosity.epsilon * h * h;
     // (24) uses the viscosity coefficients of the scheme actually run.
-    const double alpha_cfl = F::viscous ? alpha : 0.0, beta_cfl = F::viscous ? beta : 0.0;
     const std::size_t ncell = cells_.cell_count();
-    double min_force = std::numeric_limits<double>::infinity();
-    double min_courant = std::numeric_limits<double>::infinity();
+    if (lists_.size() < static_cast<std::size_t>(nthreads)) lists_.resize(nthreads);
 
-#pragma omp parallel for num_threads(nthreads) schedule(dynamic, 32) \
-    reduction(min : min_force, min_courant)
-    for (std::size_t c = 0; c < ncell; ++c) {
-      const std::uint32_t kb = cells_.cell_begin(c), ke = cells_.cell_end(c);
-      if (kb == ke) continue;
-      NeighbourSegment<D> seg[CellList<D>::max_segments];
-      const int nseg = cells_.neighbour_segments(c, seg);
+#pragma omp parallel num_threads(nthreads)
+    {
+      NeighbourList& nb = lists_[omp_get_thread_num()];
       const double* X[D];
       const double* V[D];
       for (int d = 0; d < D; ++d) {
@@ -140,86 +159,141 @@ class SphSystem final : public System {
       const double* P2 = pr2_.data();
       const double* C = c_.data();
 
-      for (std::uint32_t k = kb; k < ke; ++k) {
-        double xi[D], vi[D], a[D];
-        for (int d = 0; d < D; ++d) {
-          xi[d] = X[d][k];
-          vi[d] = V[d][k];
-          a[d] = 0.0;
-        }
-        const double rhoi = R[k], pr2i = P2[k], ci = C[k];
-        double drho = 0.0, de = 0.0, mu_max = 0.0;
+#pragma omp for schedule(dynamic, 32)
+      for (std::size_t c = 0; c < ncell; ++c) {
+        const std::uint32_t kb = cells_.cell_begin(c), ke = cells_.cell_end(c);
+        if (kb == ke) continue;
+        NeighbourSegment<D> seg[CellList<D>::max_segments];
+        const int nseg = cells_.neighbour_segments(c, seg);
+        std::size_t candidates = 0;
+        for (int s = 0; s < nseg; ++s) candidates += seg[s].end - seg[s].begin;
+        nb.reserve(2 * candidates);  // accepted pairs + one segment's distances after them
+        std::uint32_t* NJ = nb.j.data();
+        double* NR2 = nb.r2.data();
+        double* NDX[D];
+        for (int d = 0; d < D; ++d) NDX[d] = nb.dx[d].data();
 
-        for (int s = 0; s < nseg; ++s) {
-          double xs[D];
-          for (int d = 0; d < D; ++d) xs[d] = F::periodic ? xi[d] - seg[s].shift[d] : xi[d];
-          for (std::uint32_t j = seg[s].begin; j < seg[s].end; ++j) {
-            double dx[D], r2 = 0.0;
-            for (int d = 0; d < D; ++d) {
-              dx[d] = xs[d] - X[d][j];  // r_ij (periodic image of j across the seam: (26))
-              r2 += dx[d] * dx[d];
+        for (std::uint32_t k = kb; k < ke; ++k) {
+          double xi[D], vi[D];
+          for (int d = 0; d < D; ++d) {
+            xi[d] = X[d][k];
+            vi[d] = V[d][k];
+          }
+          // Pass 1: the candidates of the neighbour cells, compacted to the pairs inside the
+          // support (r < 2h): distances first (a contiguous, vectorisable loop), then a
+          // branch-free compaction. The self pair is dropped (it adds exactly 0).
+          std::size_t m = 0;
+          for (int s = 0; s < nseg; ++s) {
+            double xs[D];
+            for (int d = 0; d < D; ++d) xs[d] = F::periodic ? xi[d] - seg[s].shift[d] : xi[d];
+            const std::uint32_t b = seg[s].begin, len = seg[s].end - seg[s].begin;
+            double* CR2 = NR2 + m;  // scratch beyond the accepted ones
+#pragma omp simd
+            for (std::uint32_t t = 0; t < len; ++t) {
+              double r2 = 0.0;
+              for (int d = 0; d < D; ++d) {
+                const double dxd = xs[d] - X[d][b + t];
+                r2 += dxd * dxd;
+              }
+              CR2[t] = r2;
             }
-            if (r2 >= support2) continue;
-            // ∇_i W_ij = Fk · r_ij (6); the self pair has r_ij = 0 and adds exactly 0.
-            const double r = std::sqrt(r2);
-            const double q = r * inv_h;
+            for (std::uint32_t t = 0; t < len; ++t) {
+              const double r2 = CR2[t];
+              NJ[m] = b + t;
+              NR2[m] = r2;
+              // Across a periodic seam r_ij uses j's image: keep it (no shift in pass 2).
+              if constexpr (F::periodic)
+                for (int d = 0; d < D; ++d) NDX[d][m] = xs[d] - X[d][b + t];
+              m += (r2 < support2) & (b + t != k);
+            }
+          }
+
+          // Pass 2: (6)–(12) over the accepted pairs, branch-free (selects) so it vectorises.
+          const double rhoi = R[k], pr2i = P2[k], ci = C[k];
+          double drho = 0.0, de = 0.0, mu_max = 0.0;
+          double a0 = 0.0, a1 = 0.0, a2 = 0.0;
+#pragma omp simd reduction(+ : drho, de, a0, a1, a2) reduction(max : mu_max)
+          for (std::size_t t = 0; t < m; ++t) {
+            const std::uint32_t j = NJ[t];
+            const double r2 = NR2[t];
+            // ∇_i W_ij = Fk r_ij with Fk = (1/r) dW/dr of (6); h/r = 1/q.
+            const double inv_r = 1.0 / std::sqrt(r2);
+            const double q = r2 * inv_r * inv_h;
             const double two_q = 2.0 - q;
-            const double Fk = g_norm * (q < 1.0 ? -3.0 + 2.25 * q : -0.75 * two_q * two_q / q);
-            double vr = 0.0;
-            double dv[D];
-            for (int d = 0; d < D; ++d) {
-              dv[d] = vi[d] - V[d][j];  // u_ij
-              vr += dv[d] * dx[d];      // u_ij · r_ij
-            }
+            const double inner = static_cast<double>(q < 1.0);  // 1 for q < 1, else 0 (a blend, not a branch)
+            const double Fk = g_norm * (inner * (-3.0 + 2.25 * q) + (1.0 - inner) * (-0.75 * two_q * two_q * h * inv_r));
+            double dx[D];  // r_ij
+            for (int d = 0; d < D; ++d) dx[d] = F::periodic ? NDX[d][t] : xi[d] - X[d][j];
+            double vr = 0.0;  // u_ij · r_ij
+            for (int d = 0; d < D; ++d) vr += (vi[d] - V[d][j]) * dx[d];
             double Pij = pr2i + P2[j];  // p_i/ρ_i² + p_j/ρ_j²
             if constexpr (F::viscous) {
-              if (vr < 0.0) {
-                // (12) μ_ij and (11) Π_ij, only for approaching pairs.
-                const double mu = h * vr / (r2 + eps_h2);
-                const double cbar = 0.5 * (ci + C[j]);
-                const double rhobar = 0.5 * (rhoi + R[j]);
-                Pij += (-alpha * cbar * mu + beta * mu * mu) / rhobar;
-                mu_max = std::max(mu_max, -mu);
-              }
+              // (12) μ_ij = h u_ij·r_ij / (r² + εh²) and (11) Π_ij = (−α c̄ μ + β μ²)/ρ̄, only
+              // for approaching pairs. One division: z = 1/((r² + εh²) ρ̄).
+              const double den = r2 + eps_h2;
+              const double rhobar = 0.5 * (rhoi + R[j]);
+              const double z = 1.0 / (den * rhobar);
+              const double mu = h * vr * z * rhobar;
+              const double cbar = 0.5 * (ci + C[j]);
+              const double Pi = mu * (beta * mu - alpha * cbar) * z * den;
+              const double approaching = static_cast<double>(vr < 0.0);
+              Pij += approaching * Pi;
+              const double mu_abs = -approaching * mu;
+              mu_max = std::fmax(mu_max, mu_abs);
             }
             const double mF = M[j] * Fk;
-            drho += mF * vr;                     // (7)
-            de += mF * Pij * vr;                 // (8), ½ applied below
-            for (int d = 0; d < D; ++d) a[d] -= mF * Pij * dx[d];  // (9)
+            drho += mF * vr;        // (7)
+            de += mF * Pij * vr;    // (8), ½ applied below
+            const double f = mF * Pij;
+            a0 -= f * dx[0];    // (9)
+            if constexpr (D > 1) a1 -= f * dx[1];
+            if constexpr (D > 2) a2 -= f * dx[2];
           }
+          const double a[3] = {a0, a1, a2};
+          for (int d = 0; d < D; ++d) acc_[d][k] = a[d];
+          drho_[k] = drho;
+          de_[k] = 0.5 * de;
+          mu_max_[k] = mu_max;
         }
-        double a2 = 0.0;
-        for (int d = 0; d < D; ++d) {
-          acc_[d][k] = a[d];
-          a2 += a[d] * a[d];
-        }
-        drho_[k] = drho;
-        de_[k] = 0.5 * de;
-        // (23) force criterion and (24) Courant–viscous criterion of this particle.
-        if (a2 > 0.0) min_force = std::min(min_force, std::sqrt(h / std::sqrt(a2)));
-        min_courant = std::min(min_courant, h / (ci + 1.2 * (alpha_cfl * ci + beta_cfl * mu_max)));
       }
     }
-    return StepLimits{min_force, min_courant};
   }
 
-  void scatter(const double* vel, double* ydot, int nthreads) {
+  // Back to the state order: dr/dt = u, du/dt (9) plus external forces, dρ/dt (7), dE/dt (8);
+  // then the step limits (23)–(24) of every particle, reduced with min (order-independent).
+  template <bool External>
+  StepLimits scatter(const double* pos, const double* vel, double* ydot, int nthreads) {
     const std::size_t n = layout_.n;
     const auto& order = cells_.order();
     double* dpos = ydot + layout_.position();
     double* dvel = ydot + layout_.velocity();
     double* drho = ydot + layout_.density();
     double* dene = ydot + layout_.energy();
-#pragma omp parallel for num_threads(nthreads) schedule(static)
+    const double h = params_.h;
+    // (24) uses the viscosity coefficients of the scheme actually run.
+    const double alpha_cfl = F::viscous ? params_.viscosity.alpha : 0.0;
+    const double beta_cfl = F::viscous ? params_.viscosity.beta : 0.0;
+    double min_force = std::numeric_limits<double>::infinity();
+    double min_courant = std::numeric_limits<double>::infinity();
+#pragma omp parallel for num_threads(nthreads) schedule(static) reduction(min : min_force, min_courant)
     for (std::size_t k = 0; k < n; ++k) {
       const std::size_t i = order[k];
+      double a[D];
+      for (int d = 0; d < D; ++d) a[d] = acc_[d][k];
+      if constexpr (External) params_.external.template add<D>(pos + i * D, a);
+      double a_sq = 0.0;
       for (int d = 0; d < D; ++d) {
         dpos[i * D + d] = vel[i * D + d];  // dr/dt = u
-        dvel[i * D + d] = acc_[d][k];
+        dvel[i * D + d] = a[d];
+        a_sq += a[d] * a[d];
       }
       drho[i] = drho_[k];
       dene[i] = de_[k];
+      // (23) force criterion and (24) Courant–viscous criterion of this particle.
+      if (a_sq > 0.0) min_force = std::min(min_force, std::sqrt(h / std::sqrt(a_sq)));
+      min_courant = std::min(min_courant, h / (c_[k] + 1.2 * (alpha_cfl * c_[k] + beta_cfl * mu_max_[k])));
     }
+    return StepLimits{min_force, min_courant};
   }
 
   static constexpr std::size_t min_parallel_particles = 4096;
@@ -228,7 +302,8 @@ class SphSystem final : public System {
   CellList<D> cells_;
   int threads_ = 0;
   std::array<std::vector<double>, D> v_, acc_;
-  std::vector<double> m_, rho_, pr2_, c_, drho_, de_;
+  std::vector<double> m_, rho_, pr2_, c_, drho_, de_, mu_max_;
+  std::vector<NeighbourList> lists_;
 };
 
 template <int D>

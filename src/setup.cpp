@@ -1,5 +1,8 @@
 #include "sphark/setup.hpp"
 
+#include "sphark/kernel.hpp"
+#include "sphark/neighbours.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numeric>
@@ -14,16 +17,16 @@ double volume(const Region& r, int dim) {
   return v;
 }
 
-// Particles per axis of each region (see setup.hpp).
-std::vector<std::array<long, 3>> lattice_counts(const Scene& s, double dx) {
+// Particles per axis of each region for particles of mass m (see setup.hpp).
+std::vector<std::array<long, 3>> lattice_counts(const Scene& s, double m) {
   const int dim = s.dimension;
   std::vector<std::array<long, 3>> counts(s.regions.size(), {1, 1, 1});
   if (dim == 1) {
-    // Largest remainder: Σ n_r = N exactly.
+    // Largest remainder on n_r = ρ_r L_r / m: Σ n_r = N exactly.
     std::vector<double> exact(s.regions.size());
     long assigned = 0;
     for (std::size_t r = 0; r < s.regions.size(); ++r) {
-      exact[r] = (s.regions[r].max[0] - s.regions[r].min[0]) / dx;
+      exact[r] = s.regions[r].state.density * volume(s.regions[r], 1) / m;
       counts[r][0] = static_cast<long>(std::floor(exact[r]));
       assigned += counts[r][0];
     }
@@ -35,11 +38,70 @@ std::vector<std::array<long, 3>> lattice_counts(const Scene& s, double dx) {
     for (std::size_t k = 0; assigned < static_cast<long>(s.particle_count); ++k, ++assigned)
       ++counts[idx[k % idx.size()]][0];
   } else {
-    for (std::size_t r = 0; r < s.regions.size(); ++r)
+    for (std::size_t r = 0; r < s.regions.size(); ++r) {
+      const double dx = std::pow(m / s.regions[r].state.density, 1.0 / dim);
       for (int d = 0; d < dim; ++d)
         counts[r][d] = std::max(1L, std::lround((s.regions[r].max[d] - s.regions[r].min[d]) / dx));
+    }
   }
   return counts;
+}
+
+// particles.smooth_interfaces (setup.hpp): Shepard interpolants of the region states at
+// particles that see another region within the kernel support.
+template <int D>
+void smooth_interfaces(const PhysicsParameters& p, const std::vector<double>& mass, const std::vector<int>& region,
+                       std::vector<double>& pos, std::vector<double>& vel, std::vector<double>& rho,
+                       std::vector<double>& ene) {
+  const std::size_t n = mass.size();
+  CellList<D> cl;
+  std::array<bool, D> per;
+  std::array<double, D> lo, hi;
+  for (int d = 0; d < D; ++d) {
+    per[d] = p.periodic[d];
+    lo[d] = p.domain_min[d];
+    hi[d] = p.domain_max[d];
+  }
+  const CubicSpline<D> w(p.h);
+  cl.configure(per, lo, hi, CubicSpline<D>::support * p.h);
+  cl.build(pos.data(), n);
+  std::vector<double> prs(n);
+  for (std::size_t i = 0; i < n; ++i) prs[i] = (p.gamma - 1.0) * rho[i] * ene[i];
+  std::vector<double> new_rho(rho), new_prs(prs), new_vel(vel);
+  NeighbourSegment<D> seg[CellList<D>::max_segments];
+  const auto& order = cl.order();
+  for (std::size_t c = 0; c < cl.cell_count(); ++c) {
+    const int ns = cl.neighbour_segments(c, seg);
+    for (std::uint32_t k = cl.cell_begin(c); k < cl.cell_end(c); ++k) {
+      const std::size_t i = order[k];
+      double sm = 0.0, sv = 0.0, sp = 0.0, su[D] = {};
+      bool interface = false;
+      for (int s = 0; s < ns; ++s)
+        for (std::uint32_t jk = seg[s].begin; jk < seg[s].end; ++jk) {
+          double r2 = 0.0;
+          for (int d = 0; d < D; ++d) {
+            const double dx = cl.coordinate(d)[k] - (cl.coordinate(d)[jk] + seg[s].shift[d]);
+            r2 += dx * dx;
+          }
+          const double wij = w.value(std::sqrt(r2));
+          if (wij == 0.0) continue;
+          const std::size_t j = order[jk];
+          interface = interface || region[j] != region[i];
+          const double vol = mass[j] / rho[j];
+          sm += mass[j] * wij;
+          sv += vol * wij;
+          sp += vol * prs[j] * wij;
+          for (int d = 0; d < D; ++d) su[d] += vol * vel[j * D + d] * wij;
+        }
+      if (!interface) continue;
+      new_rho[i] = sm / sv;
+      new_prs[i] = sp / sv;
+      for (int d = 0; d < D; ++d) new_vel[i * D + d] = su[d] / sv;
+    }
+  }
+  rho = new_rho;
+  vel = new_vel;
+  for (std::size_t i = 0; i < n; ++i) ene[i] = new_prs[i] / ((p.gamma - 1.0) * rho[i]);  // (10)
 }
 
 }  // namespace
@@ -62,12 +124,14 @@ InitialConditions make_initial_conditions(const Scene& scene) {
   const int dim = scene.dimension;
   if (scene.regions.empty()) throw CaseError("the case has no gas region");
   if (scene.particle_count == 0) throw CaseError("particles.count must be at least 1");
-  double v_gas = 0.0;
-  for (const auto& r : scene.regions) v_gas += volume(r, dim);
-  const double dx = std::pow(v_gas / static_cast<double>(scene.particle_count), 1.0 / dim);
-  const auto counts = lattice_counts(scene, dx);
+  double total_mass = 0.0;
+  for (const auto& r : scene.regions) total_mass += r.state.density * volume(r, dim);
+  const double m_nominal = total_mass / static_cast<double>(scene.particle_count);
+  const auto counts = lattice_counts(scene, m_nominal);
+  double dx = 0.0;  // the largest spacing of any region
 
   std::vector<double> pos, vel, rho, ene;
+  std::vector<int> region_of;
   ParticleConstants constants;
   for (std::size_t r = 0; r < scene.regions.size(); ++r) {
     const Region& reg = scene.regions[r];
@@ -75,6 +139,7 @@ InitialConditions make_initial_conditions(const Scene& scene) {
     if (nr == 0) continue;
     const double m = reg.state.density * volume(reg, dim) / static_cast<double>(nr);
     const double e = reg.state.pressure / ((scene.gamma - 1.0) * reg.state.density);  // (10)
+    for (int d = 0; d < dim; ++d) dx = std::max(dx, (reg.max[d] - reg.min[d]) / static_cast<double>(counts[r][d]));
     for (long k = 0; k < counts[r][2]; ++k)
       for (long j = 0; j < counts[r][1]; ++j)
         for (long i = 0; i < counts[r][0]; ++i) {
@@ -87,6 +152,7 @@ InitialConditions make_initial_conditions(const Scene& scene) {
           rho.push_back(reg.state.density);
           ene.push_back(e);
           constants.mass.push_back(m);
+          region_of.push_back(static_cast<int>(r));
           constants.id.push_back(static_cast<std::int64_t>(constants.id.size()));
         }
   }
@@ -94,6 +160,12 @@ InitialConditions make_initial_conditions(const Scene& scene) {
   InitialConditions ic;
   ic.spacing = dx;
   ic.parameters = physics_parameters(scene, scene.h_factor * dx);
+  if (scene.smooth_interfaces) {
+    const auto& p = ic.parameters;
+    if (dim == 1) smooth_interfaces<1>(p, constants.mass, region_of, pos, vel, rho, ene);
+    if (dim == 2) smooth_interfaces<2>(p, constants.mass, region_of, pos, vel, rho, ene);
+    if (dim == 3) smooth_interfaces<3>(p, constants.mass, region_of, pos, vel, rho, ene);
+  }
   ic.constants = std::move(constants);
   ic.state.reserve(pos.size() + vel.size() + rho.size() + ene.size());
   for (auto* block : {&pos, &vel, &rho, &ene}) ic.state.insert(ic.state.end(), block->begin(), block->end());

@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "sphark/external_force.hpp"
 #include "sphark/scene.hpp"
 #include "sphark/state.hpp"
 
@@ -49,6 +50,7 @@ struct PhysicsParameters {
   Viscosity viscosity;
   std::array<bool, 3> periodic{false, false, false};
   std::array<double, 3> domain_min{}, domain_max{};
+  ExternalForce external;  // none unless the case asks
 };
 
 // Per-particle constants (not part of the ODE state).
@@ -91,6 +93,14 @@ class System : public OdeSystem {
   std::size_t particle_count() const { return layout_.n; }
   double h() const { return params_.h; }
 
+  // Wall time spent in evaluate(), split into neighbour build (cell list and gather) and
+  // the pair loop, accumulated over all evaluations (for `sphark bench rhs`).
+  struct Profile {
+    double build_seconds = 0.0, pair_seconds = 0.0, total_seconds = 0.0;
+  };
+  const Profile& profile() const { return profile_; }
+  void reset_profile() { profile_ = {}; }
+
   // The reason of the most recent refused state, cleared by a successful evaluation.
   const std::optional<RhsFailure>& failure() const { return failure_; }
 
@@ -104,6 +114,7 @@ class System : public OdeSystem {
   PhysicsParameters params_;
   ParticleConstants particles_;
   StateLayout layout_;
+  Profile profile_;
   std::optional<RhsFailure> failure_;
 };
 

@@ -74,6 +74,8 @@ struct Scene {
 
   std::size_t particle_count = 0;  // requested total of gas particles
   double h_factor = 1.3;           // h = h_factor × lattice spacing
+  // Replace the step of ρ and p between regions by its SPH interpolant (setup.hpp).
+  bool smooth_interfaces = false;
 
   Viscosity viscosity;
   IntegratorSettings integrator;

@@ -1,15 +1,29 @@
 // Set-up: from a Scene to the particles and the initial ODE state.
 //
-// Lattice and masses. The gas regions (boxes) are filled with one common lattice spacing
-//   Δx = (V_gas / N)^(1/D),   V_gas the total volume of the regions, N = particles.count,
-// each region with n_a = round(L_a / Δx) particles along axis a (so its lattice fits the
-// box exactly, spacing L_a / n_a), at the cell centres min + (i + ½) L_a / n_a. In 1D the
-// counts are rounded by largest remainder so that they add up to N exactly; in 2D and 3D the
-// total is the nearest lattice (reported). Every particle of a region has mass
-//   m = ρ_region · V_region / n_region,
-// so regions of different density (Sod: 1 / 0.125) differ in mass, not in spacing; that keeps
-// the number of neighbours uniform for a constant h. The smoothing length is the same for
-// all particles: h = h_factor · Δx (default h_factor = 1.3).
+// Lattice and masses: equal-mass particles. With M the total gas mass of the regions and
+// N = particles.count, every particle has (nominally) the mass m = M / N, so a region of
+// density ρ has the lattice spacing
+//   Δx_region = (m / ρ)^(1/D),
+// with n_a = round(L_a / Δx_region) particles along each axis a (so its lattice fits the box
+// exactly, spacing L_a / n_a) at the cell centres min + (i + ½) L_a / n_a. In 1D the counts
+// are rounded by largest remainder so that they add up to N exactly; in 2D and 3D the total is
+// the nearest lattice (reported), and each region's mass is its ρ V / n_region (equal to m up
+// to that rounding). Equal masses are what keeps the standard SPH momentum equation (9)
+// well behaved across a density jump (Sod: 1 / 0.125); unequal masses on one lattice push
+// the low-density side apart at the contact.
+// The smoothing length is one for all particles (the paper's constant h):
+//   h = h_factor · Δx_max   (default h_factor = 1.3),
+// Δx_max the spacing of the lowest-density region, so that every region has at least the
+// nominal number of neighbours (denser regions have more).
+//
+// particles.smooth_interfaces = true replaces, at particles within 2h of another region, the
+// step of the initial ρ and p by their Shepard-normalised SPH interpolants of the region values,
+//   ρ_i = Σ_j m_j W_ij / Σ_j (m_j/ρ_j) W_ij,   p_i = Σ_j (m_j/ρ_j) p_j W_ij / Σ_j (m_j/ρ_j) W_ij,
+// (velocity likewise; E_i from (10)). With the continuity equation (7) the density is never
+// re-summed, so an unresolved density step stays inconsistent with the particle spacing: the
+// first particle of the thin side has p/ρ² several times its neighbours' and is expelled
+// (Sod at 1 : 0.125 reaches ρ < 0 within 10 steps). The interpolant is the step as the kernel
+// resolves it. Particles without a neighbour in another region are untouched.
 #pragma once
 
 #include <vector>
@@ -23,7 +37,7 @@ struct InitialConditions {
   PhysicsParameters parameters;
   ParticleConstants constants;
   std::vector<double> state;  // StateLayout order
-  double spacing = 0.0;       // Δx
+  double spacing = 0.0;       // Δx_max (the largest region spacing; h = h_factor Δx_max)
 };
 
 InitialConditions make_initial_conditions(const Scene& scene);

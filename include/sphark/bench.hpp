@@ -1,0 +1,45 @@
+// Benchmarks: programs that measure and report (not tests). `sphark bench rhs` times the Rhs
+// alone on perturbed lattices.
+#pragma once
+
+#include <cstddef>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+namespace sphark::bench {
+
+struct RhsCase {
+  int dimension = 2;
+  std::size_t n = 100000;  // target particle count (nearest lattice)
+  int threads = 1;
+  double h_factor = 1.3;
+  bool viscosity = true;
+  bool periodic = false;  // all axes periodic (the lattice fills the box)
+  int repeats = 0;        // 0: enough for ~1 s of timing, at least 5
+};
+
+struct RhsResult {
+  RhsCase config;
+  std::size_t particles = 0;
+  double mean_neighbours = 0.0;     // ordered pairs i←j with r < 2h, j ≠ i, per particle
+  double median_seconds = 0.0;      // one evaluation
+  double ns_per_particle = 0.0;
+  double pairs_per_second = 0.0;    // total; per core = this / threads
+  double build_fraction = 0.0;      // neighbour build + gather, of the Rhs time
+  double peak_rss_per_particle = 0.0;  // bytes, VmHWM of the process / particles
+  int repeats = 0;
+};
+
+// Perturbed lattice: positions jittered by ±10% of the spacing, velocities ±0.1 (sound speed
+// ~1, so about half the pairs approach and the viscosity branch is taken), ρ = 1 ± 5%.
+RhsResult run_rhs(const RhsCase& c);
+
+std::string csv_header();
+std::string csv_row(const RhsResult& r);
+std::string json(const std::vector<RhsResult>& rs);
+
+// Peak resident memory of this process in bytes (VmHWM), 0 if unknown.
+std::size_t peak_rss_bytes();
+
+}  // namespace sphark::bench

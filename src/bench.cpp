@@ -1,0 +1,163 @@
+#include "sphark/bench.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "sphark/neighbours.hpp"
+#include "sphark/rhs.hpp"
+
+namespace sphark::bench {
+namespace {
+
+template <int D>
+std::size_t count_pairs(const std::vector<double>& pos, const PhysicsParameters& p) {
+  CellList<D> cl;
+  std::array<bool, D> per;
+  std::array<double, D> lo, hi;
+  for (int d = 0; d < D; ++d) {
+    per[d] = p.periodic[d];
+    lo[d] = p.domain_min[d];
+    hi[d] = p.domain_max[d];
+  }
+  const double support = 2.0 * p.h;
+  cl.configure(per, lo, hi, support);
+  cl.build(pos.data(), pos.size() / D);
+  std::size_t pairs = 0;
+  NeighbourSegment<D> seg[CellList<D>::max_segments];
+  for (std::size_t c = 0; c < cl.cell_count(); ++c) {
+    const int ns = cl.neighbour_segments(c, seg);
+    for (std::uint32_t k = cl.cell_begin(c); k < cl.cell_end(c); ++k)
+      for (int s = 0; s < ns; ++s)
+        for (std::uint32_t j = seg[s].begin; j < seg[s].end; ++j) {
+          double r2 = 0.0;
+          for (int d = 0; d < D; ++d) {
+            const double dx = cl.coordinate(d)[k] - (cl.coordinate(d)[j] + seg[s].shift[d]);
+            r2 += dx * dx;
+          }
+          pairs += (r2 < support * support && j != k);
+        }
+  }
+  return pairs;
+}
+
+}  // namespace
+
+std::size_t peak_rss_bytes() {
+  std::ifstream f("/proc/self/status");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind("VmHWM:", 0) == 0) return std::stoull(line.substr(6)) * 1024;
+  return 0;
+}
+
+RhsResult run_rhs(const RhsCase& c) {
+  const int D = c.dimension;
+  const auto per_axis = static_cast<std::size_t>(std::max(1.0, std::round(std::pow(double(c.n), 1.0 / D))));
+  std::size_t n = 1;
+  for (int d = 0; d < D; ++d) n *= per_axis;
+  const double dx = 1.0 / double(per_axis);
+
+  PhysicsParameters p;
+  p.dimension = D;
+  p.gamma = 5.0 / 3.0;
+  p.h = c.h_factor * dx;
+  p.viscosity.enabled = c.viscosity;
+  for (int d = 0; d < D; ++d) {
+    p.periodic[d] = c.periodic;
+    p.domain_min[d] = 0.0;
+    p.domain_max[d] = 1.0;
+  }
+  ParticleConstants pc;
+  pc.mass.assign(n, std::pow(dx, D));
+  pc.id.resize(n);
+  StateLayout l{D, n, 0};
+  std::vector<double> y(l.size()), ydot(l.size());
+  std::mt19937_64 rng(2024);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    pc.id[i] = static_cast<std::int64_t>(i);
+    std::size_t rest = i;
+    for (int d = 0; d < D; ++d) {
+      y[l.position() + i * D + d] = (double(rest % per_axis) + 0.5 + 0.1 * u(rng)) * dx;
+      rest /= per_axis;
+      y[l.velocity() + i * D + d] = 0.1 * u(rng);
+    }
+    y[l.density() + i] = 1.0 + 0.05 * u(rng);
+    y[l.energy() + i] = 1.5;
+  }
+  std::vector<double> pos(y.begin(), y.begin() + D * n);
+  const std::size_t pairs = D == 1 ? count_pairs<1>(pos, p) : D == 2 ? count_pairs<2>(pos, p) : count_pairs<3>(pos, p);
+  pos = {};
+
+  auto sys = make_system(p, pc);
+  sys->set_threads(c.threads);
+  // Warm-up: allocates scratch, touches pages, settles the cell list.
+  sys->evaluate(0.0, y.data(), ydot.data());
+  sys->evaluate(0.0, y.data(), ydot.data());
+  sys->reset_profile();
+  int repeats = c.repeats;
+  if (repeats <= 0) {
+    const auto t0 = std::chrono::steady_clock::now();
+    sys->evaluate(0.0, y.data(), ydot.data());
+    const double one = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    repeats = std::clamp(static_cast<int>(1.0 / std::max(one, 1e-9)), 5, 200);
+    sys->reset_profile();
+  }
+  std::vector<double> times;
+  for (int r = 0; r < repeats; ++r) {
+    const auto t0 = std::chrono::steady_clock::now();
+    sys->evaluate(0.0, y.data(), ydot.data());
+    times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  }
+  std::nth_element(times.begin(), times.begin() + times.size() / 2, times.end());
+  RhsResult r;
+  r.config = c;
+  r.particles = n;
+  r.repeats = repeats;
+  r.mean_neighbours = double(pairs) / double(n);
+  r.median_seconds = times[times.size() / 2];
+  r.ns_per_particle = 1e9 * r.median_seconds / double(n);
+  r.pairs_per_second = double(pairs) / r.median_seconds;
+  const auto& prof = sys->profile();
+  r.build_fraction = prof.build_seconds / prof.total_seconds;
+  r.peak_rss_per_particle = double(peak_rss_bytes()) / double(n);
+  return r;
+}
+
+std::string csv_header() {
+  return "dimension,particles,threads,viscosity,periodic,h_factor,mean_neighbours,median_s,ns_per_particle,"
+         "pairs_per_s,pairs_per_s_per_core,build_fraction,peak_rss_bytes_per_particle,repeats";
+}
+
+std::string csv_row(const RhsResult& r) {
+  std::ostringstream o;
+  o << r.config.dimension << ',' << r.particles << ',' << r.config.threads << ',' << r.config.viscosity << ','
+    << r.config.periodic << ',' << r.config.h_factor << ',' << r.mean_neighbours << ',' << r.median_seconds << ','
+    << r.ns_per_particle << ',' << r.pairs_per_second << ',' << r.pairs_per_second / r.config.threads << ','
+    << r.build_fraction << ',' << r.peak_rss_per_particle << ',' << r.repeats;
+  return o.str();
+}
+
+std::string json(const std::vector<RhsResult>& rs) {
+  std::ostringstream o;
+  o << "[\n";
+  for (std::size_t i = 0; i < rs.size(); ++i) {
+    const auto& r = rs[i];
+    o << "  {\"dimension\": " << r.config.dimension << ", \"particles\": " << r.particles
+      << ", \"threads\": " << r.config.threads << ", \"viscosity\": " << (r.config.viscosity ? "true" : "false")
+      << ", \"periodic\": " << (r.config.periodic ? "true" : "false") << ", \"h_factor\": " << r.config.h_factor
+      << ", \"mean_neighbours\": " << r.mean_neighbours << ", \"median_s\": " << r.median_seconds
+      << ", \"ns_per_particle\": " << r.ns_per_particle << ", \"pairs_per_s\": " << r.pairs_per_second
+      << ", \"pairs_per_s_per_core\": " << r.pairs_per_second / r.config.threads
+      << ", \"build_fraction\": " << r.build_fraction << ", \"peak_rss_bytes_per_particle\": " << r.peak_rss_per_particle
+      << ", \"repeats\": " << r.repeats << "}" << (i + 1 < rs.size() ? "," : "") << "\n";
+  }
+  o << "]\n";
+  return o.str();
+}
+
+}  // namespace sphark::bench

@@ -1,0 +1,17 @@
+// The `sphark` command's subcommands. Each file registers one with CLI11 and returns what to
+// run when it was chosen; main.cpp only dispatches.
+#pragma once
+
+#include <CLI/CLI.hpp>
+
+#include <functional>
+
+namespace sphark::cli {
+
+using Command = std::function<int()>;
+
+Command add_run(CLI::App& app);
+Command add_compare(CLI::App& app);
+Command add_bench(CLI::App& app);
+
+}  // namespace sphark::cli

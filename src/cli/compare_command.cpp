@@ -1,0 +1,69 @@
+// sphark compare FILE [--window XMIN XMAX]
+#include <iomanip>
+#include <iostream>
+
+#include "commands.hpp"
+#include "sphark/analysis/shock_tube.hpp"
+#include "sphark/config.hpp"
+#include "sphark/io/hdf5_output.hpp"
+#include "sphark/run.hpp"
+
+namespace sphark::cli {
+namespace {
+
+int compare_command(const std::string& file, const std::vector<double>& window) {
+  try {
+    const auto out = ::sphark::io::read_output(file);
+    const auto scene = ::sphark::parse_scene(out.case_text, file + ":/case");
+    const auto tube = ::sphark::analysis::shock_tube_of(scene);
+    auto [wmin, wmax] = ::sphark::analysis::default_window(scene, tube.x0);
+    if (window.size() == 2) {
+      wmin = window[0];
+      wmax = window[1];
+    }
+    std::cout << "# " << file << ": L1 errors against the exact Riemann solution (x0 = " << tube.x0
+              << ", gamma = " << tube.gamma << "), mean over particles with " << wmin << " <= x <= " << wmax << "\n";
+    std::cout << "#  snapshot        time    count       L1(rho)         L1(p)         L1(u)\n";
+    const int D = out.dimension;
+    for (std::size_t s = 0; s < out.snapshots.size(); ++s) {
+      const auto& snap = out.snapshots[s];
+      const std::size_t n = snap.size();
+      std::vector<double> x(n), u(n);
+      for (std::size_t i = 0; i < n; ++i) {
+        x[i] = snap.position[i * D];
+        u[i] = snap.velocity[i * D];
+      }
+      const auto e = ::sphark::analysis::l1_errors(tube.solution, tube.x0, snap.time, x, snap.density, snap.pressure, u,
+                                                 wmin, wmax);
+      std::cout << std::setw(11) << s << std::setw(12) << std::setprecision(6) << snap.time << std::setw(9) << e.count
+                << std::scientific << std::setprecision(5) << std::setw(14) << e.density << std::setw(14) << e.pressure
+                << std::setw(14) << e.velocity << std::defaultfloat << "\n";
+    }
+    return 0;
+  } catch (const std::exception& e) {
+    std::cerr << "sphark compare: " << e.what() << "\n";
+    return ::sphark::exit_bad_input;
+  }
+}
+
+}  // namespace
+
+Command add_compare(CLI::App& app) {
+  struct Options {
+    std::string file;
+    std::vector<double> window;
+  };
+  auto o = std::make_shared<Options>();
+  auto* cmp = app.add_subcommand("compare", "L1 errors of rho, p, u of every snapshot of a shock-tube output "
+                                            "against the exact Riemann solution.");
+  cmp->add_option("file", o->file, "sphark HDF5 output")->required();
+  cmp->add_option("--window", o->window,
+                  "XMIN XMAX: particles compared (default: the middle half of the domain, [x0 - L/4, x0 + L/4])")
+      ->expected(2);
+  return [cmp, o]() -> int {
+    if (!*cmp) return -1;
+    return compare_command(o->file, o->window);
+  };
+}
+
+}  // namespace sphark::cli

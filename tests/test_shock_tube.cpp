@@ -125,10 +125,12 @@ BOOST_AUTO_TEST_CASE(sod_and_2d_cases_set_up) {
   const Scene sod = load_scene(testing::source_path("cases/sod_1d.toml"));
   const auto ic = make_initial_conditions(sod);
   BOOST_TEST(ic.constants.mass.size() == 1000u);
-  // Equal masses; spacings in the inverse density ratio 1 : 8 (1D), h from the wider one.
-  BOOST_TEST(std::abs(ic.constants.mass.front() / ic.constants.mass.back() - 1.0) < 1e-12);
+  // Equal masses up to the rounding of the counts to integers (888.9 → 889 and 111.1 → 111
+  // particles, relative 1/111); spacings in the inverse density ratio 1 : 8, h from the wider.
+  const double rounding = 1.0 / 111.0;
+  BOOST_TEST(std::abs(ic.constants.mass.front() / ic.constants.mass.back() - 1.0) < rounding);
   const double dx_left = ic.state[1] - ic.state[0], dx_right = ic.state[999] - ic.state[998];
-  BOOST_TEST(std::abs(dx_right / dx_left - 8.0) < 1e-9);
+  BOOST_TEST(std::abs(dx_right / dx_left / 8.0 - 1.0) < rounding);
   BOOST_TEST(std::abs(ic.parameters.h - 1.3 * dx_right) < 1e-12);
   const auto tube = analysis::shock_tube_of(sod);
   BOOST_TEST(std::abs(tube.solution.p_star - 0.30313) < 5e-6);

@@ -46,7 +46,7 @@ int bench_rhs_command(const std::vector<int>& dims, const std::vector<double>& c
 
 }  // namespace
 
-Command add_bench(CLI::App& app) {
+Command add_bench_rhs(CLI::App& bench) {
   struct Options {
     std::vector<int> dims{1, 2, 3}, threads;
     std::vector<double> counts{1e3, 1e4, 1e5, 1e6};
@@ -54,9 +54,7 @@ Command add_bench(CLI::App& app) {
     std::string csv, json;
   };
   auto o = std::make_shared<Options>();
-  auto* bench = app.add_subcommand("bench", "Benchmarks that measure and report.");
-  bench->require_subcommand(1);
-  auto* brhs = bench->add_subcommand("rhs", "Time the Rhs alone on perturbed lattices (median of repeated calls).");
+  auto* brhs = bench.add_subcommand("rhs", "Time the Rhs alone on perturbed lattices (median of repeated calls).");
   brhs->add_option("--dims", o->dims, "Dimensions (default 1 2 3)");
   brhs->add_option("--counts", o->counts, "Particle counts (default 1e3 1e4 1e5 1e6)");
   brhs->add_option("--threads", o->threads, "Thread counts (default 1 2)");

@@ -12,6 +12,7 @@ using Command = std::function<int()>;
 
 Command add_run(CLI::App& app);
 Command add_compare(CLI::App& app);
-Command add_bench(CLI::App& app);
+// Subcommands of `sphark bench` (created in main.cpp).
+Command add_bench_rhs(CLI::App& bench);
 
 }  // namespace sphark::cli

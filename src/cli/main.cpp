@@ -13,8 +13,13 @@ int main(int argc, char** argv) {
                "  sphark compare st.h5\n"};
   app.set_version_flag("--version", std::string("sphark ") + SPHARK_VERSION);
   app.require_subcommand(1);
-  const std::vector<sphark::cli::Command> commands = {sphark::cli::add_run(app), sphark::cli::add_compare(app),
-                                                      sphark::cli::add_bench(app)};
+  auto* bench = app.add_subcommand("bench", "Benchmarks that measure and report.");
+  bench->require_subcommand(1);
+  const std::vector<sphark::cli::Command> commands = {
+      sphark::cli::add_run(app),
+      sphark::cli::add_compare(app),
+      sphark::cli::add_bench_rhs(*bench),
+  };
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -35,9 +35,18 @@ target_compile_options(sphark PRIVATE ${SPHARK_WARNINGS})
 target_compile_definitions(sphark PRIVATE SPHARK_VERSION="${PROJECT_VERSION}")
 target_link_libraries(sphark
   PUBLIC SUNDIALS::arkode SUNDIALS::cvode SUNDIALS::nvecserial Eigen3::Eigen OpenMP::OpenMP_CXX
-  PRIVATE tomlplusplus::tomlplusplus ${HDF5_C_LIBRARIES})
+  PRIVATE tomlplusplus::tomlplusplus HDF5::HDF5)  # targets: exported by name (cmake/install.cmake)
 target_include_directories(sphark PRIVATE ${HDF5_C_INCLUDE_DIRS})
 set_target_properties(sphark PROPERTIES POSITION_INDEPENDENT_CODE ON)
+# The Rhs pair loop (issue 6): std::sqrt without its errno path (it blocks vectorisation).
+# rhs_avx2.cpp is the same code for AVX2 + FMA, chosen at run time only on a CPU that has
+# them (__builtin_cpu_supports): the build stays portable, no -march=native.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/rhs.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
+  if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+    set_source_files_properties(${PROJECT_SOURCE_DIR}/src/rhs_avx2.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-mavx2;-mfma")
+  endif()
+endif()
 
 # ---- command ------------------------------------------------------------------
 file(GLOB SPHARK_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
@@ -66,3 +75,7 @@ if(SPHARK_BUILD_TESTS)
     set_tests_properties(${suite} PROPERTIES LABELS "unit")
   endforeach()
 endif()
+
+include(cmake/install.cmake)       # cmake --install: headers, library, CLI, find_package(sphark)
+include(cmake/fuzz.cmake)          # -DSPHARK_FUZZ=ON (clang): libFuzzer target fuzz_case
+include(cmake/extra_tests.cmake)   # CLI, restart, failure, install, ParaView tests

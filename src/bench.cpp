@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <malloc.h>
 #include <random>
 #include <sstream>
 
@@ -46,15 +47,33 @@ std::size_t count_pairs(const std::vector<double>& pos, const PhysicsParameters&
 
 }  // namespace
 
-std::size_t peak_rss_bytes() {
+namespace {
+std::size_t status_bytes(const char* key) {
   std::ifstream f("/proc/self/status");
   std::string line;
+  const std::string k(key);
   while (std::getline(f, line))
-    if (line.rfind("VmHWM:", 0) == 0) return std::stoull(line.substr(6)) * 1024;
+    if (line.rfind(k, 0) == 0) return std::stoull(line.substr(k.size())) * 1024;
   return 0;
+}
+}  // namespace
+
+std::size_t peak_rss_bytes() { return status_bytes("VmHWM:"); }
+std::size_t rss_bytes() { return status_bytes("VmRSS:"); }
+bool reset_peak_rss() {
+  std::ofstream f("/proc/self/clear_refs");
+  if (!f) return false;
+  f << "5";
+  return static_cast<bool>(f.flush());
 }
 
 RhsResult run_rhs(const RhsCase& c) {
+  // Large blocks from mmap, returned to the system when freed (no dynamic threshold): the
+  // memory of one case is then measured from a clean baseline.
+  mallopt(M_MMAP_THRESHOLD, 1 << 20);
+  malloc_trim(0);
+  reset_peak_rss();
+  const std::size_t rss0 = rss_bytes();
   const int D = c.dimension;
   const auto per_axis = static_cast<std::size_t>(std::max(1.0, std::round(std::pow(double(c.n), 1.0 / D))));
   std::size_t n = 1;
@@ -66,6 +85,10 @@ RhsResult run_rhs(const RhsCase& c) {
   p.gamma = 5.0 / 3.0;
   p.h = c.h_factor * dx;
   p.viscosity.enabled = c.viscosity;
+  if (c.external) {
+    p.external.uniform_enabled = true;
+    p.external.uniform = {0.1, 0.1, 0.1};
+  }
   for (int d = 0; d < D; ++d) {
     p.periodic[d] = c.periodic;
     p.domain_min[d] = 0.0;
@@ -124,21 +147,25 @@ RhsResult run_rhs(const RhsCase& c) {
   r.pairs_per_second = double(pairs) / r.median_seconds;
   const auto& prof = sys->profile();
   r.build_fraction = prof.build_seconds / prof.total_seconds;
-  r.peak_rss_per_particle = double(peak_rss_bytes()) / double(n);
+  r.pair_fraction = prof.pair_seconds / prof.total_seconds;
+  const std::size_t peak = peak_rss_bytes();
+  r.peak_rss_per_particle = double(peak > rss0 ? peak - rss0 : 0) / double(n);
   return r;
 }
 
 std::string csv_header() {
-  return "dimension,particles,threads,viscosity,periodic,h_factor,mean_neighbours,median_s,ns_per_particle,"
-         "pairs_per_s,pairs_per_s_per_core,build_fraction,peak_rss_bytes_per_particle,repeats";
+  return "label,dimension,particles,threads,viscosity,periodic,external,h_factor,mean_neighbours,median_s,"
+         "ns_per_particle,pairs_per_s,pairs_per_s_per_core,build_fraction,pair_fraction,"
+         "peak_rss_bytes_per_particle,relative_to_lean,repeats";
 }
 
 std::string csv_row(const RhsResult& r) {
   std::ostringstream o;
-  o << r.config.dimension << ',' << r.particles << ',' << r.config.threads << ',' << r.config.viscosity << ','
-    << r.config.periodic << ',' << r.config.h_factor << ',' << r.mean_neighbours << ',' << r.median_seconds << ','
-    << r.ns_per_particle << ',' << r.pairs_per_second << ',' << r.pairs_per_second / r.config.threads << ','
-    << r.build_fraction << ',' << r.peak_rss_per_particle << ',' << r.repeats;
+  o << r.config.label << ',' << r.config.dimension << ',' << r.particles << ',' << r.config.threads << ','
+    << r.config.viscosity << ',' << r.config.periodic << ',' << r.config.external << ',' << r.config.h_factor << ','
+    << r.mean_neighbours << ',' << r.median_seconds << ',' << r.ns_per_particle << ',' << r.pairs_per_second << ','
+    << r.pairs_per_second / r.config.threads << ',' << r.build_fraction << ',' << r.pair_fraction << ','
+    << r.peak_rss_per_particle << ',' << r.relative_to_lean << ',' << r.repeats;
   return o.str();
 }
 
@@ -147,13 +174,16 @@ std::string json(const std::vector<RhsResult>& rs) {
   o << "[\n";
   for (std::size_t i = 0; i < rs.size(); ++i) {
     const auto& r = rs[i];
-    o << "  {\"dimension\": " << r.config.dimension << ", \"particles\": " << r.particles
+    o << "  {\"label\": \"" << r.config.label << "\", \"dimension\": " << r.config.dimension << ", \"particles\": " << r.particles
       << ", \"threads\": " << r.config.threads << ", \"viscosity\": " << (r.config.viscosity ? "true" : "false")
-      << ", \"periodic\": " << (r.config.periodic ? "true" : "false") << ", \"h_factor\": " << r.config.h_factor
+      << ", \"periodic\": " << (r.config.periodic ? "true" : "false")
+      << ", \"external\": " << (r.config.external ? "true" : "false") << ", \"h_factor\": " << r.config.h_factor
       << ", \"mean_neighbours\": " << r.mean_neighbours << ", \"median_s\": " << r.median_seconds
       << ", \"ns_per_particle\": " << r.ns_per_particle << ", \"pairs_per_s\": " << r.pairs_per_second
       << ", \"pairs_per_s_per_core\": " << r.pairs_per_second / r.config.threads
-      << ", \"build_fraction\": " << r.build_fraction << ", \"peak_rss_bytes_per_particle\": " << r.peak_rss_per_particle
+      << ", \"build_fraction\": " << r.build_fraction << ", \"pair_fraction\": " << r.pair_fraction
+      << ", \"peak_rss_bytes_per_particle\": " << r.peak_rss_per_particle
+      << ", \"relative_to_lean\": " << r.relative_to_lean
       << ", \"repeats\": " << r.repeats << "}" << (i + 1 < rs.size() ? "," : "") << "\n";
   }
   o << "]\n";

@@ -86,9 +86,34 @@ const TableSchema domain_schema{"[domain]",
                                     {.name = "max", .type = Type::number_array, .required = true},
                                 }};
 
+// [boundary.inflow]: the prescribed state of inflow sides (SPEC §2.3).
+const TableSchema inflow_schema{
+    "[boundary.inflow]",
+    {
+        {.name = "density", .type = Type::number, .required = true, .lo = above(0.0)},
+        {.name = "pressure", .type = Type::number, .required = true, .lo = at_least(0.0)},
+        {.name = "velocity", .type = Type::number_array, .required = true},
+    }};
+
+// [boundary.outflow]: plain (the paper's) or with a buffer zone.
+const TableSchema outflow_schema{"[boundary.outflow]",
+                                 {
+                                     {.name = "buffer", .type = Type::boolean},
+                                 }};
+
+// [boundary.monaghan]: the repulsive force (25) of Monaghan wall particles.
+const TableSchema monaghan_schema{"[boundary.monaghan]",
+                                  {
+                                      {.name = "D", .type = Type::number, .lo = above(0.0)},
+                                      {.name = "r0", .type = Type::number, .lo = above(0.0)},
+                                  }};
+
 // Per side (x_min ...) or per axis (x = both sides). Kinds: boundary_kinds below.
 const TableSchema boundary_schema{"[boundary]",
                                   {
+                                      {.name = "inflow", .type = Type::table, .table = &inflow_schema},
+                                      {.name = "outflow", .type = Type::table, .table = &outflow_schema},
+                                      {.name = "monaghan", .type = Type::table, .table = &monaghan_schema},
                                       {.name = "x_min", .type = Type::string},
                                       {.name = "x_max", .type = Type::string},
                                       {.name = "y_min", .type = Type::string},
@@ -109,6 +134,21 @@ const TableSchema region_schema{
         {.name = "density", .type = Type::number, .required = true, .lo = above(0.0)},
         {.name = "pressure", .type = Type::number, .required = true, .lo = at_least(0.0)},
         {.name = "velocity", .type = Type::number_array},
+        {.name = "velocity_radial", .type = Type::number},  // scene.hpp Region
+    }};
+
+// [blast] and [perturbation] (scene.hpp Blast, Perturbation): set-ups of the stability cases.
+const TableSchema blast_schema{"[blast]",
+                               {
+                                   {.name = "energy", .type = Type::number, .required = true, .lo = above(0.0)},
+                                   {.name = "radius", .type = Type::number, .required = true, .lo = above(0.0)},
+                                   {.name = "centre", .type = Type::number_array},
+                               }};
+const TableSchema perturbation_schema{
+    "[perturbation]",
+    {
+        {.name = "velocity", .type = Type::number, .required = true},
+        {.name = "wavelengths", .type = Type::integer, .lo = at_least(1.0)},
     }};
 
 const TableSchema particles_schema{
@@ -146,6 +186,33 @@ const TableSchema output_schema{"[output]",
                                     {.name = "initial_snapshot", .type = Type::boolean},
                                 }};
 
+// [external] (external_force.hpp): absent means no external force.
+const TableSchema halo_schema{"[external.halo]",
+                              {
+                                  {.name = "rho0", .type = Type::number, .required = true, .lo = at_least(0.0)},
+                                  {.name = "a", .type = Type::number, .required = true, .lo = above(0.0)},
+                                  {.name = "G", .type = Type::number, .lo = above(0.0)},
+                                  {.name = "centre", .type = Type::number_array},
+                              }};
+
+const TableSchema external_schema{"[external]",
+                                  {
+                                      {.name = "uniform", .type = Type::number_array},
+                                      {.name = "halo", .type = Type::table, .table = &halo_schema},
+                                  }};
+
+// [disk] (scene.hpp Disk, setup.hpp make_disk): the alternative to [[regions]].
+const TableSchema disk_schema{"[disk]",
+                              {
+                                  {.name = "centre", .type = Type::number_array},
+                                  {.name = "rho0", .type = Type::number, .required = true, .lo = above(0.0)},
+                                  {.name = "scale", .type = Type::number, .required = true, .lo = above(0.0)},
+                                  {.name = "radius", .type = Type::number, .required = true, .lo = above(0.0)},
+                                  {.name = "eos", .type = Type::string, .required = true},
+                                  {.name = "sound_speed", .type = Type::number, .lo = above(0.0)},
+                                  {.name = "K", .type = Type::number, .lo = above(0.0)},
+                              }};
+
 // Tables are not required as such: a missing table reads as empty, and its required keys then report
 // themselves missing ("particles.count: missing required key").
 const TableSchema root_schema{
@@ -165,6 +232,10 @@ const TableSchema root_schema{
         {.name = "viscosity", .type = Type::table, .table = &viscosity_schema},
         {.name = "integrator", .type = Type::table, .table = &integrator_schema},
         {.name = "output", .type = Type::table, .table = &output_schema},
+        {.name = "disk", .type = Type::table, .table = &disk_schema},
+        {.name = "external", .type = Type::table, .table = &external_schema},
+        {.name = "blast", .type = Type::table, .table = &blast_schema},
+        {.name = "perturbation", .type = Type::table, .table = &perturbation_schema},
     }};
 
 // ============================================================================ 2. names
@@ -179,11 +250,17 @@ struct Named {
 constexpr std::array boundary_kinds{
     Named<BoundaryKind>{"free", BoundaryKind::free},
     Named<BoundaryKind>{"periodic", BoundaryKind::periodic},
+    Named<BoundaryKind>{"monaghan", BoundaryKind::monaghan},
+    Named<BoundaryKind>{"morris", BoundaryKind::morris},
+    Named<BoundaryKind>{"inflow", BoundaryKind::inflow},
+    Named<BoundaryKind>{"outflow", BoundaryKind::outflow},
+    Named<BoundaryKind>{"reentry", BoundaryKind::reentry},
 };
 
 constexpr std::array integrator_methods{
     Named<IntegratorMethod>{"rk2", IntegratorMethod::rk2},
     Named<IntegratorMethod>{"arkode", IntegratorMethod::arkode},
+    Named<IntegratorMethod>{"cvode", IntegratorMethod::cvode},  // CVODE Adams; uses rtol, atol, courant
 };
 
 constexpr std::array step_modes{
@@ -217,6 +294,11 @@ constexpr std::array butcher_tables{
     ButcherName{"ARKODE_KNOTH_WOLKE_3_3", false},
     ButcherName{"ARKODE_ARK437L2SA_ERK_7_3_4", true},
     ButcherName{"ARKODE_ARK548L2SAb_ERK_8_4_5", true},
+};
+
+constexpr std::array disk_eos_names{
+    Named<DiskEos>{"isothermal", DiskEos::isothermal},
+    Named<DiskEos>{"polytropic", DiskEos::polytropic},
 };
 
 constexpr std::array<std::string_view, 3> axis_names{"x", "y", "z"};
@@ -785,8 +867,44 @@ void read_boundary(const Reader& r, const Scope& root, Scene& scene) {
                    "periodic must be set on both sides of axis " + both + ", but " + s.path(other) +
                        " is not periodic; set both, or use " + s.path(both) + " = \"periodic\"");
     }
+    // Re-entry (SPEC §2.4) pairs the two sides of an axis like periodic does.
+    const bool reentry_low = kinds[0] == BoundaryKind::reentry;
+    const bool reentry_high = kinds[1] == BoundaryKind::reentry;
+    if (reentry_low != reentry_high) {
+      const std::string& side = reentry_low ? low : high;
+      const std::string& other = reentry_low ? high : low;
+      r.msg().fail(s.get(n_both ? both : side), s.path(side),
+                   "reentry (inflow equal to outflow) must be set on both sides of axis " + both + ", but " +
+                       s.path(other) + " is not reentry; use " + s.path(both) + " = \"reentry\"");
+    }
+    for (int side = 0; side < 2; ++side)
+      if ((kinds[side] == BoundaryKind::inflow || kinds[side] == BoundaryKind::outflow) && axis != 0) {
+        const std::string& name = side == 0 ? low : high;
+        r.msg().fail(s.get(n_both ? both : name), s.path(name),
+                     "inflow and outflow boundaries are supported on the x axis only (the flow is normal to "
+                     "the boundary and along x)");
+      }
     scene.boundary[axis] = kinds;
   }
+  bool any_inflow = false;
+  for (int axis = 0; axis < scene.dimension; ++axis)
+    for (int side = 0; side < 2; ++side) any_inflow = any_inflow || scene.boundary[axis][side] == BoundaryKind::inflow;
+  if (any_inflow) {
+    const Scope in = r.table(s, "inflow");
+    if (!in.table)
+      r.msg().fail(s.table, s.path("inflow"),
+                   "an inflow boundary needs its state: a [boundary.inflow] table with density, pressure, velocity");
+    r.number(in, "density", scene.inflow.density);
+    r.number(in, "pressure", scene.inflow.pressure);
+    r.vector(in, "velocity", scene.dimension, scene.inflow.velocity);
+  } else if (s.get("inflow")) {
+    r.msg().fail(s.get("inflow"), s.path("inflow"), "[boundary.inflow] is given but no side is \"inflow\"");
+  }
+  const Scope out = r.table(s, "outflow");
+  r.boolean(out, "buffer", scene.outflow_buffer);
+  const Scope mon = r.table(s, "monaghan");
+  r.number(mon, "D", scene.monaghan.D);
+  r.number(mon, "r0", scene.monaghan.r0);
 }
 
 void read_regions(const Reader& r, const Scope& root, Scene& scene) {
@@ -813,6 +931,7 @@ void read_regions(const Reader& r, const Scope& root, Scene& scene) {
     r.number(s, "density", region.state.density);
     r.number(s, "pressure", region.state.pressure);
     r.vector(s, "velocity", dim, region.state.velocity);
+    r.number(s, "velocity_radial", region.velocity_radial);
     for (int d = 0; d < dim; ++d) {
       const std::string axis(axis_names[d]);
       if (!(region.max[d] > region.min[d]))
@@ -844,6 +963,53 @@ void read_regions(const Reader& r, const Scope& root, Scene& scene) {
   }
 }
 
+// [disk] instead of [[regions]]: false if the case has no [disk].
+bool read_disk(const Reader& r, const Scope& root, Scene& scene) {
+  const toml::node* n = root.get("disk");
+  if (!n) return false;
+  const Scope s = r.table(root, "disk");
+  if (const toml::node* regions = root.get("regions"))
+    r.msg().fail(regions, "regions", "give either [[regions]] or [disk], not both (the case also has a [disk] table)");
+  if (scene.dimension != 2)
+    r.msg().fail(n, "disk", "a [disk] needs dimension = 2 (the case has dimension = " +
+                                std::to_string(scene.dimension) + ")");
+  for (int axis = 0; axis < 2; ++axis)
+    if (scene.periodic(axis))
+      r.msg().fail(n, "disk",
+                   "the disk's edge is a free (matter-vacuum) boundary, but boundary " +
+                       std::string(axis_names[axis]) + " is periodic; use \"free\"");
+  Disk d;
+  r.vector(s, "centre", 2, d.centre);
+  r.number(s, "rho0", d.rho0);
+  r.number(s, "scale", d.scale);
+  r.number(s, "radius", d.radius);
+  r.choice(s, "eos", disk_eos_names, "disk equation of state", d.eos);
+  const bool iso = d.eos == DiskEos::isothermal;
+  const std::string_view needed = iso ? "sound_speed" : "K", other = iso ? "K" : "sound_speed";
+  if (!r.number(s, needed, iso ? d.sound_speed : d.K))
+    r.msg().fail(s.get("eos"), s.path("eos"),
+                 "needs " + s.path(needed) + (iso ? " (p = c_s^2 rho)" : " (p = K rho^gamma)"));
+  if (const toml::node* o = s.get(other))
+    r.msg().fail(o, s.path(other),
+                 "only for eos = " + quote(iso ? "polytropic" : "isothermal") + "; the case has eos = " +
+                     quote(iso ? "isothermal" : "polytropic") + ", which takes " + s.path(needed));
+  scene.disk = d;
+  return true;
+}
+
+void read_external(const Reader& r, const Scope& root, Scene& scene) {
+  const Scope s = r.table(root, "external");
+  ExternalForce& f = scene.external;
+  f.uniform_enabled = r.vector(s, "uniform", scene.dimension, f.uniform);
+  const Scope h = r.table(s, "halo");
+  if (!h.table) return;
+  f.halo_enabled = true;
+  r.number(h, "rho0", f.halo.rho0);
+  r.number(h, "a", f.halo.a);
+  r.number(h, "G", f.halo.G);
+  r.vector(h, "centre", scene.dimension, f.halo.centre);
+}
+
 void read_particles(const Reader& r, const Scope& root, Scene& scene) {
   const Scope s = r.table(root, "particles");
   std::int64_t count = 0;
@@ -851,6 +1017,31 @@ void read_particles(const Reader& r, const Scope& root, Scene& scene) {
   scene.particle_count = static_cast<std::size_t>(count);
   r.number(s, "h_factor", scene.h_factor);
   r.boolean(s, "smooth_interfaces", scene.smooth_interfaces);
+}
+
+// [blast] (scene.hpp Blast): only with a table present; the centre must lie in the domain.
+void read_blast(const Reader& r, const Scope& root, Scene& scene) {
+  const Scope s = r.table(root, "blast");
+  if (!s.table) return;
+  Blast b;
+  for (int d = 0; d < scene.dimension; ++d) b.centre[d] = 0.5 * (scene.domain_min[d] + scene.domain_max[d]);
+  r.number(s, "energy", b.energy);
+  r.number(s, "radius", b.radius);
+  if (r.vector(s, "centre", scene.dimension, b.centre))
+    for (int d = 0; d < scene.dimension; ++d)
+      if (b.centre[d] < scene.domain_min[d] || b.centre[d] > scene.domain_max[d])
+        r.msg().fail(s.get("centre"), s.path("centre"),
+                     "must lie inside the domain (axis " + std::string(axis_names[d]) + ")");
+  scene.blast = b;
+}
+
+void read_perturbation(const Reader& r, const Scope& root, Scene& scene) {
+  const Scope s = r.table(root, "perturbation");
+  if (!s.table) return;
+  r.number(s, "velocity", scene.perturbation.velocity);
+  std::int64_t k = 1;
+  r.integer(s, "wavelengths", k);
+  scene.perturbation.wavelengths = static_cast<long>(k);
 }
 
 void read_viscosity(const Reader& r, const Scope& root, Scene& scene) {
@@ -949,9 +1140,12 @@ Scene read_scene(const toml::table& doc, const Messages& msg, std::string name) 
   r.number(root, "gamma", scene.gamma);
   read_domain(r, root, scene);
   read_boundary(r, root, scene);
-  read_regions(r, root, scene);
+  if (!read_disk(r, root, scene)) read_regions(r, root, scene);
+  read_external(r, root, scene);
   read_particles(r, root, scene);
   read_viscosity(r, root, scene);
+  read_blast(r, root, scene);
+  read_perturbation(r, root, scene);
   read_integrator(r, root, scene);
   read_output(r, root, scene);
   return scene;

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <stdexcept>
 
@@ -104,6 +105,56 @@ void smooth_interfaces(const PhysicsParameters& p, const std::vector<double>& ma
   for (std::size_t i = 0; i < n; ++i) ene[i] = new_prs[i] / ((p.gamma - 1.0) * rho[i]);  // (10)
 }
 
+// [[regions]] velocity_radial, [perturbation] and [blast] (scene.hpp), after the lattice.
+void apply_initial_features(const Scene& scene, const std::vector<double>& mass, const std::vector<int>& region,
+                            const std::vector<double>& pos, std::vector<double>& vel, std::vector<double>& ene) {
+  const int D = scene.dimension;
+  const std::size_t n = mass.size();
+  std::array<double, 3> centre{};
+  for (int d = 0; d < D; ++d) centre[d] = 0.5 * (scene.domain_min[d] + scene.domain_max[d]);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double v = scene.regions[region[i]].velocity_radial;
+    if (v == 0.0) continue;
+    double r = 0.0;
+    for (int d = 0; d < D; ++d) r += (pos[i * D + d] - centre[d]) * (pos[i * D + d] - centre[d]);
+    r = std::sqrt(r);
+    if (r == 0.0) continue;  // r̂ undefined at the centre
+    for (int d = 0; d < D; ++d) vel[i * D + d] += v * (pos[i * D + d] - centre[d]) / r;
+  }
+  if (scene.perturbation.velocity != 0.0) {
+    const double L = scene.domain_max[0] - scene.domain_min[0];
+    const double k = 2.0 * std::acos(-1.0) * static_cast<double>(scene.perturbation.wavelengths) / L;
+    for (std::size_t i = 0; i < n; ++i)
+      vel[i * D] += scene.perturbation.velocity * std::sin(k * (pos[i * D] - scene.domain_min[0]));
+  }
+  if (scene.blast) {
+    const Blast& b = *scene.blast;
+    std::vector<std::size_t> inside;
+    std::vector<double> weight;
+    double m_inside = 0.0, nearest = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < n; ++i) {
+      double r2 = 0.0;
+      for (int d = 0; d < D; ++d) r2 += (pos[i * D + d] - b.centre[d]) * (pos[i * D + d] - b.centre[d]);
+      nearest = std::min(nearest, std::sqrt(r2));
+      // Cubic-spline weight (6) of support `radius` (h_b = radius/2), unnormalised: it cancels.
+      const double q = 2.0 * std::sqrt(r2) / b.radius;
+      const double w = q < 1.0 ? 1.0 - 1.5 * q * q + 0.75 * q * q * q : q < 2.0 ? 0.25 * (2.0 - q) * (2.0 - q) * (2.0 - q) : 0.0;
+      if (w > 0.0) {
+        inside.push_back(i);
+        weight.push_back(w);
+        m_inside += mass[i] * w;
+      }
+    }
+    if (inside.empty())
+      throw CaseError("blast.radius = " + std::to_string(b.radius) +
+                      ": no particle within it of blast.centre (the nearest is at " + std::to_string(nearest) + ")");
+    // ΔE_i = E W_i / Σ_j m_j W_j: Σ m_i ΔE_i = E, smooth in r (a top hat in a few particles
+    // makes their cold neighbours' energy (8) negative within one step: SPH does pdV work with
+    // the neighbour's pressure).
+    for (std::size_t k = 0; k < inside.size(); ++k) ene[inside[k]] += b.energy * weight[k] / m_inside;
+  }
+}
+
 }  // namespace
 
 PhysicsParameters physics_parameters(const Scene& scene, double h) {
@@ -112,8 +163,10 @@ PhysicsParameters physics_parameters(const Scene& scene, double h) {
   p.gamma = scene.gamma;
   p.h = h;
   p.viscosity = scene.viscosity;
+  p.external = scene.external;
   for (int d = 0; d < 3; ++d) {
-    p.periodic[d] = d < scene.dimension && scene.periodic(d);
+    // Re-entry searches across the seam like a periodic axis (26).
+    p.periodic[d] = d < scene.dimension && (scene.periodic(d) || scene.boundary[d][0] == BoundaryKind::reentry);
     p.domain_min[d] = scene.domain_min[d];
     p.domain_max[d] = scene.domain_max[d];
   }
@@ -122,6 +175,7 @@ PhysicsParameters physics_parameters(const Scene& scene, double h) {
 
 InitialConditions make_initial_conditions(const Scene& scene) {
   const int dim = scene.dimension;
+  if (scene.disk) return make_disk(scene);  // [disk] instead of [[regions]]: setup_disk.cpp
   if (scene.regions.empty()) throw CaseError("the case has no gas region");
   if (scene.particle_count == 0) throw CaseError("particles.count must be at least 1");
   double total_mass = 0.0;
@@ -166,6 +220,7 @@ InitialConditions make_initial_conditions(const Scene& scene) {
     if (dim == 2) smooth_interfaces<2>(p, constants.mass, region_of, pos, vel, rho, ene);
     if (dim == 3) smooth_interfaces<3>(p, constants.mass, region_of, pos, vel, rho, ene);
   }
+  apply_initial_features(scene, constants.mass, region_of, pos, vel, ene);
   ic.constants = std::move(constants);
   ic.state.reserve(pos.size() + vel.size() + rho.size() + ene.size());
   for (auto* block : {&pos, &vel, &rho, &ene}) ic.state.insert(ic.state.end(), block->begin(), block->end());

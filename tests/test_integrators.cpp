@@ -213,4 +213,153 @@ BOOST_AUTO_TEST_CASE(energy_drift_vanishes_at_least_at_second_order_in_courant_n
   BOOST_TEST(std::log2(d2 / d3) >= 1.8, "ratio " << d2 / d3);
 }
 
+// ---- CVODE Adams and changes of the particle set (issue 5) ----------------------------
+
+namespace {
+
+// y' = λ_i y_i whose number of components changes between steps (a stand-in for inflow and
+// outflow), with a constant CFL limit.
+class ResizableOde final : public OdeSystem {
+ public:
+  ResizableOde(std::vector<double> l, double limit) : lambda(std::move(l)) { limits_.courant = limit; }
+  int evaluate(double, const double* y, double* ydot) override {
+    for (std::size_t i = 0; i < lambda.size(); ++i) ydot[i] = lambda[i] * y[i];
+    ++evaluations_;
+    return 0;
+  }
+  std::size_t state_size() const override { return lambda.size(); }
+  std::vector<double> lambda;
+};
+
+IntegratorSettings adaptive(IntegratorMethod m, const std::string& table, double rtol) {
+  IntegratorSettings s;
+  s.method = m;
+  s.mode = StepMode::adaptive;
+  s.table = table;
+  s.rtol = rtol;
+  s.atol = rtol * 1e-3;
+  s.courant = 0.3;
+  return s;
+}
+
+// Runs 0 → 0.4 on 2 components, grows to 4 (the 2 kept, 2 new), runs to 0.8, shrinks to 1
+// (component 3 kept: a middle one leaves, the last moves), runs to 1.2. Returns the final
+// state; `fresh` receives, for each piece after a change, the result of a new integrator
+// started from the same (t, y) (for the comparisons of one-step fixed methods).
+struct ResizeRun {
+  std::vector<double> final_state, fresh_after_grow, after_grow, fresh_final;
+  IntegratorCounters counters;
+  long steps_before_change = 0;
+};
+ResizeRun resize_run(const IntegratorSettings& s) {
+  ResizeRun r;
+  ResizableOde ode({-1.0, -2.0}, 0.02);
+  auto in = make_integrator(s, ode, std::vector<double>{1.0, 1.0});
+  integrate(*in, 0.4);
+  r.steps_before_change = in->counters().steps;
+  std::vector<double> y{in->state()[0], in->state()[1], 1.0, 2.0};
+  ode.lambda = {-1.0, -2.0, -0.5, 1.0};
+  in->reinitialize(y, 0.4);
+  {
+    ResizableOde copy({-1.0, -2.0, -0.5, 1.0}, 0.02);
+    auto f = make_integrator(s, copy, y, 0.4);
+    r.fresh_after_grow = integrate(*f, 0.8);
+  }
+  r.after_grow = integrate(*in, 0.8);
+  const std::vector<double> y1{r.after_grow[3]};
+  ode.lambda = {1.0};
+  in->reinitialize(y1, 0.8);
+  {
+    ResizableOde copy({1.0}, 0.02);
+    auto f = make_integrator(s, copy, y1, 0.8);
+    r.fresh_final = integrate(*f, 1.2);
+  }
+  r.final_state = integrate(*in, 1.2);
+  r.counters = in->counters();
+  return r;
+}
+
+// Exact: y0 = (1, 1) with λ = (−1, −2) to 0.4; new components (1, 2) with λ = (−0.5, 1) from
+// 0.4 to 0.8; then component 3 alone (λ = 1) to 1.2: 2 e^{0.4} e^{0.4}.
+std::vector<double> exact_after_grow() {
+  return {std::exp(-0.8), std::exp(-1.6), std::exp(-0.2), 2.0 * std::exp(0.4)};
+}
+double exact_final() { return 2.0 * std::exp(0.8); }
+
+}  // namespace
+
+// One-step fixed-step methods keep no history: after a change of size the run must be the
+// same, to round-off, as a new integrator started from the same (t, y). A stage or derivative
+// left over from the old set (ERKStep's FSAL reuse, a stale cache) would break this; a wrong
+// size would crash or throw.
+BOOST_AUTO_TEST_CASE(reinitialize_fixed_step_equals_a_fresh_start) {
+  for (const auto& s : {rk2(0.5), arkode_fixed("midpoint", 0.5), arkode_fixed("ARKODE_HEUN_EULER_2_1_2", 0.5),
+                        arkode_fixed("ARKODE_DORMAND_PRINCE_7_4_5", 0.5)}) {
+    const auto r = resize_run(s);
+    BOOST_TEST_REQUIRE(r.after_grow.size() == 4u);
+    BOOST_TEST_REQUIRE(r.final_state.size() == 1u);
+    BOOST_TEST(max_rel_diff(r.after_grow, r.fresh_after_grow) < 1e-14, s.table);
+    BOOST_TEST(max_rel_diff(r.final_state, r.fresh_final) < 1e-14, s.table);
+    // And the values are right: dt = 0.01, second order, λ ≤ 2 over ≤ 0.8 → relative error
+    // ≤ ~(λ dt)² λ t / 6 ≈ 1e-4; 1e-3 leaves room and still catches a lost piece.
+    BOOST_TEST(max_rel_diff(r.after_grow, exact_after_grow()) < 1e-3, s.table);
+    BOOST_TEST(std::abs(r.final_state[0] / exact_final() - 1.0) < 1e-3, s.table);
+    // 0.4 / 0.01 steps per piece (±1 for the last step's round-off): the counters keep counting.
+    BOOST_TEST(r.steps_before_change >= 40);
+    BOOST_TEST(r.counters.steps >= 3 * 40 - 2, s.table << ": " << r.counters.steps);
+    BOOST_TEST(r.counters.steps <= 3 * 41, s.table << ": " << r.counters.steps);
+  }
+}
+
+// Multistep / adaptive integrators restart their history from the new state: the error against
+// the exact solution stays at the tolerance's level after growing and shrinking, and the step
+// counters keep counting across the change.
+BOOST_AUTO_TEST_CASE(reinitialize_adaptive_and_cvode_continue_with_the_right_values) {
+  const double rtol = 1e-7;
+  for (const auto& s :
+       {adaptive(IntegratorMethod::arkode, "ARKODE_HEUN_EULER_2_1_2", rtol),
+        adaptive(IntegratorMethod::arkode, "ARKODE_BOGACKI_SHAMPINE_4_2_3", rtol),
+        adaptive(IntegratorMethod::arkode, "ARKODE_DORMAND_PRINCE_7_4_5", rtol), adaptive(IntegratorMethod::cvode, "", rtol)}) {
+    const auto r = resize_run(s);
+    BOOST_TEST_REQUIRE(r.final_state.size() == 1u);
+    // Local error control at rtol over ~10–100 steps per piece: global error a few hundred
+    // rtol at most (measured ≤ 1e-5 for all four).
+    BOOST_TEST(max_rel_diff(r.after_grow, exact_after_grow()) < 300 * rtol, s.table);
+    BOOST_TEST(std::abs(r.final_state[0] / exact_final() - 1.0) < 300 * rtol, s.table);
+    BOOST_TEST(r.counters.steps > r.steps_before_change, s.table);
+    // The CFL cap K·limit = 0.3 × 0.02 = 0.006 holds in every piece: ≥ 0.4 / 0.006 ≈ 67 steps each.
+    BOOST_TEST(r.counters.steps >= 3 * 66, s.table << ": " << r.counters.steps);
+  }
+}
+
+BOOST_AUTO_TEST_CASE(reinitialize_rejects_a_state_of_the_wrong_size) {
+  ResizableOde ode({-1.0, -2.0}, 0.02);
+  for (const auto& s : {rk2(0.5), arkode_fixed("midpoint", 0.5), adaptive(IntegratorMethod::cvode, "", 1e-6)}) {
+    auto in = make_integrator(s, ode, std::vector<double>{1.0, 1.0});
+    BOOST_CHECK_THROW(in->reinitialize(std::vector<double>{1.0, 2.0, 3.0}, 0.0), std::invalid_argument);
+  }
+}
+
+// CVODE Adams: the global error falls with rtol (non-stiff problem, no CFL cap in the way),
+// and with a tight CFL limit every step respects the cap (CVodeSetMaxStep before each step).
+BOOST_AUTO_TEST_CASE(cvode_adams_error_follows_rtol_and_the_cfl_cap) {
+  double previous = 1.0;
+  for (double rtol : {1e-4, 1e-6, 1e-8}) {
+    LinearOde ode({-1.0, -2.0}, 10.0);  // cap K·10 = 3: accuracy-limited
+    auto in = make_integrator(adaptive(IntegratorMethod::cvode, "", rtol), ode, std::vector<double>{1.0, 1.0});
+    const auto y = integrate(*in, 1.0);
+    const double err = std::max(std::abs(y[0] / std::exp(-1.0) - 1.0), std::abs(y[1] / std::exp(-2.0) - 1.0));
+    BOOST_TEST_MESSAGE("cvode rtol " << rtol << ": error " << err << ", " << in->counters().steps << " steps");
+    BOOST_TEST(err < 100 * rtol);
+    BOOST_TEST(err < previous);  // 100× tighter rtol: the error falls (measured ≥ 30× each time)
+    BOOST_TEST(in->counters().accuracy_limited > in->counters().stability_limited);
+    previous = err;
+  }
+  LinearOde ode({-1.0, -2.0}, 0.01);  // cap 0.003: 1/0.003 = 334 steps at least
+  auto in = make_integrator(adaptive(IntegratorMethod::cvode, "", 1e-3), ode, std::vector<double>{1.0, 1.0});
+  integrate(*in, 1.0);
+  BOOST_TEST(in->counters().steps >= 334);
+  BOOST_TEST(in->counters().stability_limited > in->counters().accuracy_limited);
+}
+
 BOOST_AUTO_TEST_SUITE_END()

@@ -94,6 +94,52 @@ void compare(std::size_t n, std::array<bool, D> per, unsigned seed, bool crowd_s
   BOOST_TEST((got == expect));
 }
 
+
+// The half stencil (symmetric pair loop): every unordered pair {i, j}, i ≠ j, exactly once.
+template <int D>
+void compare_half(std::size_t n, std::array<bool, D> per, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::array<double, D> lo, hi;
+  for (int d = 0; d < D; ++d) {
+    lo[d] = -1.0;
+    hi[d] = 1.0 + 0.3 * d;  // unequal axes: the layer axis is not always the last
+  }
+  const double support = 0.3;
+  std::vector<double> pos(n * D);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (int d = 0; d < D; ++d) pos[i * D + d] = lo[d] + u(rng) * (hi[d] - lo[d]);
+  Pairs expect;
+  for (const auto& [i, j] : brute_force<D>(pos, per, lo, hi, support))
+    if (i < j) expect.insert({i, j});
+  CellList<D> cl;
+  cl.configure(per, lo, hi, support);
+  cl.build(pos.data(), n, 2);
+  Pairs got;
+  NeighbourSegment<D> seg[CellList<D>::max_segments];
+  for (std::size_t c = 0; c < cl.cell_count(); ++c) {
+    const int ns = cl.half_segments(c, seg);
+    BOOST_TEST_REQUIRE((ns > 0 && seg[0].begin == cl.cell_begin(c)));
+    for (std::uint32_t k = cl.cell_begin(c); k < cl.cell_end(c); ++k)
+      for (int s = 0; s < ns; ++s)
+        for (std::uint32_t j = s == 0 ? k + 1 : seg[s].begin; j < seg[s].end; ++j) {
+          double r2 = 0.0;
+          for (int d = 0; d < D; ++d) {
+            const double dx = cl.coordinate(d)[k] - (cl.coordinate(d)[j] + seg[s].shift[d]);
+            r2 += dx * dx;
+          }
+          if (r2 < support * support) {
+            const std::size_t a = cl.order()[k], b = cl.order()[j];
+            const auto pair = std::make_pair(std::min(a, b), std::max(a, b));
+            BOOST_TEST_REQUIRE(!got.count(pair), "pair visited twice");
+            got.insert(pair);
+          }
+        }
+  }
+  BOOST_TEST(got.size() == expect.size());
+  BOOST_TEST((got == expect));
+}
+
 }  // namespace
 
 BOOST_AUTO_TEST_SUITE(neighbours)
@@ -123,6 +169,17 @@ BOOST_AUTO_TEST_CASE(scattered_particles_do_not_blow_up_the_grid) {
   const auto expect = brute_force<2>(pos, {false, false}, {0, 0}, {1, 1}, 0.1);
   const auto got = cell_list<2>(pos, {false, false}, {0, 0}, {1, 1}, 0.1);
   BOOST_TEST((got == expect));
+}
+
+BOOST_AUTO_TEST_CASE(half_stencil_visits_each_unordered_pair_once) {
+  compare_half<1>(300, {false}, 21);
+  compare_half<1>(300, {true}, 22);
+  compare_half<2>(700, {false, false}, 23);
+  compare_half<2>(700, {true, true}, 24);
+  compare_half<2>(700, {false, true}, 25);
+  compare_half<3>(1200, {false, false, false}, 26);
+  compare_half<3>(1200, {true, true, true}, 27);
+  compare_half<3>(1200, {true, false, true}, 28);
 }
 
 BOOST_AUTO_TEST_CASE(too_short_periodic_axis_is_an_error) {

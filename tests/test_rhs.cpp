@@ -148,6 +148,30 @@ BOOST_AUTO_TEST_CASE(one_and_two_threads_bitwise_identical) {
   }
 }
 
+BOOST_AUTO_TEST_CASE(one_and_two_threads_bitwise_identical_in_a_strip_with_external_force) {
+  // The shock-tube shape: a long free x axis (the layer axis of the symmetric pair loop), a
+  // short periodic y axis, a uniform external force; and a periodic square whose layer count
+  // is odd (the schedule's third phase).
+  for (bool strip : {true, false}) {
+    Cloud c = random_cloud(2, 100, 60, true);
+    const StateLayout l{2, c.constants.mass.size(), 0};
+    if (strip) {
+      c.params.periodic = {false, true, false};
+      // x ∈ [0, 10): 192 cells of 2h; y ∈ [0, 1) periodic: 19 cells.
+      for (std::size_t i = 0; i < l.n; ++i) c.y[l.position() + 2 * i] *= 10.0;
+      c.params.domain_max = {10.0, 1.0, 0.0};
+      c.params.h *= 2.0;
+    } else {
+      c.params.h = 1.0 / 59.0;  // floor(1 / 2h) = 29 cells on both periodic axes: 29 layers
+    }
+    c.params.external.uniform_enabled = true;
+    c.params.external.uniform = {0.5, -0.25, 0.0};
+    const auto f1 = evaluate(c, 1);
+    const auto f2 = evaluate(c, 2);
+    BOOST_TEST(std::memcmp(f1.data(), f2.data(), f1.size() * sizeof(double)) == 0);
+  }
+}
+
 BOOST_AUTO_TEST_CASE(non_physical_state_is_a_recoverable_failure) {
   Cloud c = random_cloud(2, 10, 40, false);
   const StateLayout l{2, c.constants.mass.size(), 0};

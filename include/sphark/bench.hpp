@@ -16,18 +16,26 @@ struct RhsCase {
   double h_factor = 1.3;
   bool viscosity = true;
   bool periodic = false;  // all axes periodic (the lattice fills the box)
+  bool external = false;  // a uniform external acceleration (0.1 along every axis)
   int repeats = 0;        // 0: enough for ~1 s of timing, at least 5
+  std::string label = "default";  // the feature set, for `--features` ("lean", "+viscosity", …)
 };
 
 struct RhsResult {
   RhsCase config;
   std::size_t particles = 0;
-  double mean_neighbours = 0.0;     // ordered pairs i←j with r < 2h, j ≠ i, per particle
+  // Ordered pairs i←j with r < 2h, j ≠ i, per particle. The Rhs evaluates each unordered
+  // pair once and applies it to both particles: that counts as 2 ordered interactions.
+  double mean_neighbours = 0.0;
   double median_seconds = 0.0;      // one evaluation
   double ns_per_particle = 0.0;
   double pairs_per_second = 0.0;    // total; per core = this / threads
   double build_fraction = 0.0;      // neighbour build + gather, of the Rhs time
-  double peak_rss_per_particle = 0.0;  // bytes, VmHWM of the process / particles
+  double pair_fraction = 0.0;       // pair loop, of the Rhs time (the rest: scatter + checks)
+  // Bytes per particle: peak resident memory during this case (VmHWM, reset at its start
+  // where the kernel allows) minus the resident memory before it (the program itself).
+  double peak_rss_per_particle = 0.0;
+  double relative_to_lean = 0.0;    // median time / the lean case's (`--features`), else 0
   int repeats = 0;
 };
 
@@ -41,5 +49,9 @@ std::string json(const std::vector<RhsResult>& rs);
 
 // Peak resident memory of this process in bytes (VmHWM), 0 if unknown.
 std::size_t peak_rss_bytes();
+// Resident memory now (VmRSS), 0 if unknown.
+std::size_t rss_bytes();
+// Resets VmHWM to the current RSS (Linux /proc/self/clear_refs); false if not possible.
+bool reset_peak_rss();
 
 }  // namespace sphark::bench

@@ -11,6 +11,10 @@
 //   |x_i − x_wall| + |x_j − x_wall'| < 2h is the pair distance measured across the seam.
 //   No particle is copied.
 //
+// Cells are numbered with the axis that has the most cells varying slowest, so that the
+// cells of one "layer" (a fixed cell coordinate along that axis) are contiguous and there are
+// many layers: the symmetric pair loop of the Rhs schedules layers of cells in two colours.
+//
 // After build(), particles are addressed in cell order k = 0 … n−1: order()[k] is the
 // original index, coordinate(d)[k] the (wrapped) coordinate, and the particles of cell c
 // are k ∈ [cell_begin(c), cell_end(c)).
@@ -60,43 +64,62 @@ class CellList {
     }
   }
 
-  // Positions: n points, particle-major with stride D.
-  void build(const double* pos, std::size_t n) {
+  // Positions: n points, particle-major with stride D. The per-particle passes run on
+  // `threads` threads (the result does not depend on it: the sort is stable and serial).
+  // Without store_coordinates, coordinate() stays empty (the caller uses wrap()).
+  void build(const double* pos, std::size_t n, int threads = 1, bool store_coordinates = true) {
     if (n > std::numeric_limits<std::uint32_t>::max())
       throw std::length_error("more particles than the cell list indexes (2^32)");
     n_ = n;
-    for (int d = 0; d < D; ++d) coord_[d].resize(n);
-    grid_for(pos, n);
+    const int nt = threads > 0 ? threads : 1;
+    grid_for(pos, n, nt);
 
     cell_of_.resize(n);
     std::size_t total = 1;
     for (int d = 0; d < D; ++d) total *= cells_[d];
-    start_.assign(total + 1, 0);
+    std::array<std::size_t, D> stride_phys;  // stride of each physical axis in the numbering
+    {
+      std::size_t s = 1;
+      for (int a = 0; a < D; ++a) {
+        stride_phys[perm_[a]] = s;
+        s *= cells_[perm_[a]];
+      }
+    }
+    std::uint32_t* cell_of = cell_of_.data();
+#pragma omp parallel for num_threads(nt) schedule(static)
     for (std::size_t i = 0; i < n; ++i) {
       std::size_t c = 0;
-      for (int d = D - 1; d >= 0; --d) {
-        double x = pos[i * D + d];
-        if (periodic_[d]) x -= length_[d] * std::floor((x - lo_[d]) / length_[d]);
+      for (int d = 0; d < D; ++d) {
+        const double x = wrap(d, pos[i * D + d]);
         const double f = std::floor((x - lo_[d]) / size_[d]);
         // Clamp guards rounding at the upper edge (x − lo == L·(1 − ε)).
-        const auto ci = static_cast<std::uint32_t>(std::clamp(f, 0.0, double(cells_[d] - 1)));
-        c = c * cells_[d] + ci;
+        const auto ci = static_cast<std::size_t>(std::clamp(f, 0.0, double(cells_[d] - 1)));
+        c += ci * stride_phys[d];
       }
-      cell_of_[i] = static_cast<std::uint32_t>(c);
-      ++start_[c + 1];
+      cell_of[i] = static_cast<std::uint32_t>(c);
     }
+    start_.assign(total + 1, 0);
+    for (std::size_t i = 0; i < n; ++i) ++start_[cell_of[i] + 1];
     for (std::size_t c = 0; c < total; ++c) start_[c + 1] += start_[c];
     order_.resize(n);
     fill_.assign(start_.begin(), start_.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) order_[fill_[cell_of_[i]]++] = static_cast<std::uint32_t>(i);
+    for (std::size_t i = 0; i < n; ++i) order_[fill_[cell_of[i]]++] = static_cast<std::uint32_t>(i);
+    if (!store_coordinates) {
+      for (auto& c : coord_) c.clear();
+      return;
+    }
+    for (int d = 0; d < D; ++d) coord_[d].resize(n);
+#pragma omp parallel for num_threads(nt) schedule(static)
     for (std::size_t k = 0; k < n; ++k) {
       const std::size_t i = order_[k];
-      for (int d = 0; d < D; ++d) {
-        double x = pos[i * D + d];
-        if (periodic_[d]) x -= length_[d] * std::floor((x - lo_[d]) / length_[d]);
-        coord_[d][k] = x;
-      }
+      for (int d = 0; d < D; ++d) coord_[d][k] = wrap(d, pos[i * D + d]);
     }
+  }
+
+  // A coordinate along axis d wrapped into a periodic axis' [lo, hi) (unchanged otherwise).
+  double wrap(int d, double x) const {
+    if (periodic_[d]) x -= length_[d] * std::floor((x - lo_[d]) / length_[d]);
+    return x;
   }
 
   std::size_t size() const { return n_; }
@@ -107,71 +130,92 @@ class CellList {
   const std::vector<double>& coordinate(int d) const { return coord_[d]; }
   const std::array<std::uint32_t, D>& cells() const { return cells_; }
 
+  // Layers: the cells with one cell coordinate along the slowest axis of the numbering,
+  // cells [l · cells_per_layer(), (l + 1) · cells_per_layer()). half_segments() of a cell in
+  // layer l reach only layers l and l + 1 (modulo the layer count if layer_axis_periodic()).
+  std::size_t layer_count() const { return cells_[perm_[D - 1]]; }
+  std::size_t cells_per_layer() const { return cell_count() / layer_count(); }
+  bool layer_axis_periodic() const { return periodic_[perm_[D - 1]]; }
+
   // The neighbour segments of cell c: at most 3^D ranges of cell-ordered particles, each
   // with the periodic shift to apply to their coordinates. Returns the count written.
-  int neighbour_segments(std::size_t c, NeighbourSegment<D>* out) const {
-    std::array<std::uint32_t, D> cc;
-    for (int d = 0; d < D; ++d) {
-      cc[d] = static_cast<std::uint32_t>(c % cells_[d]);
-      c /= cells_[d];
+  int neighbour_segments(std::size_t c, NeighbourSegment<D>* out) const { return segments<false>(c, out); }
+
+  // Half of the stencil, for a symmetric pair loop that visits each unordered pair once:
+  // the neighbour cells at a lexicographically positive offset (slowest axis most
+  // significant), and the cell itself. out[0] starts at cell_begin(c) and covers the cell
+  // itself (and possibly the next cell): for particle k of cell c use [k + 1, out[0].end).
+  int half_segments(std::size_t c, NeighbourSegment<D>* out) const { return segments<true>(c, out); }
+
+  static constexpr int max_segments = D == 1 ? 3 : (D == 2 ? 9 : 27);
+
+ private:
+  template <bool Half>
+  int segments(std::size_t c, NeighbourSegment<D>* out) const {
+    std::array<long, D> cc;  // internal coordinates, a = 0 fastest
+    std::array<std::size_t, D> stride;
+    std::size_t s = 1;
+    for (int a = 0; a < D; ++a) {
+      const std::uint32_t nc = cells_[perm_[a]];
+      cc[a] = static_cast<long>(c % nc);
+      c /= nc;
+      stride[a] = s;
+      s *= nc;
     }
+    constexpr int offsets = D == 1 ? 3 : (D == 2 ? 9 : 27);
+    // Offsets in lexicographic order (slowest axis most significant): o = 13 (3D), 4 (2D),
+    // 1 (1D) is the cell itself; the half stencil is it and the offsets after it.
+    constexpr int self = (offsets - 1) / 2;
     int count = 0;
-    // Iterate the 3^(D−1) rows of neighbour cells along axes 1 … D−1; along axis 0 the
-    // cells cx−1 … cx+1 of a row are contiguous in memory unless the seam splits them.
-    constexpr int rows = D == 1 ? 1 : (D == 2 ? 3 : 9);
-    for (int r = 0; r < rows; ++r) {
-      std::size_t row_base = 0;  // cell index of (0, c1, c2)
+    for (int o = Half ? self : 0; o < offsets; ++o) {
+      int oo = o;
+      std::size_t cell = 0;
       std::array<double, D> shift{};
       bool skip = false;
-      std::size_t stride = cells_[0];
-      int rr = r;
-      for (int d = 1; d < D; ++d) {
-        const int off = rr % 3 - 1;
-        rr /= 3;
-        long j = long(cc[d]) + off;
+      for (int a = 0; a < D; ++a) {
+        const int off = oo % 3 - 1;
+        oo /= 3;
+        const int d = perm_[a];
+        long j = cc[a] + off;
         if (j < 0 || j >= long(cells_[d])) {
           if (!periodic_[d]) { skip = true; break; }
           shift[d] = j < 0 ? -length_[d] : length_[d];
           j = j < 0 ? j + long(cells_[d]) : j - long(cells_[d]);
         }
-        row_base += std::size_t(j) * stride;
-        stride *= cells_[d];
+        cell += std::size_t(j) * stride[a];
       }
       if (skip) continue;
-      const long x0 = long(cc[0]) - 1, x1 = long(cc[0]) + 1;
-      const long nx = long(cells_[0]);
-      const long lo = std::max(x0, 0L), hi = std::min(x1, nx - 1);
-      out[count++] = {start_[row_base + lo], start_[row_base + hi + 1], shift};
-      if (periodic_[0]) {
-        if (x0 < 0) {
-          auto s = shift;
-          s[0] = -length_[0];
-          out[count++] = {start_[row_base + nx - 1], start_[row_base + nx], s};
-        }
-        if (x1 >= nx) {
-          auto s = shift;
-          s[0] = length_[0];
-          out[count++] = {start_[row_base], start_[row_base + 1], s};
-        }
+      const std::uint32_t b = start_[cell], e = start_[cell + 1];
+      if (b == e && !(Half && o == self)) continue;
+      // Merge with the previous segment when contiguous with the same shift (a row of cells).
+      if (count > 0 && out[count - 1].end == b && out[count - 1].shift == shift) {
+        out[count - 1].end = e;
+        continue;
       }
+      out[count++] = {b, e, shift};
     }
     return count;
   }
 
-  static constexpr int max_segments = D == 1 ? 3 : (D == 2 ? 9 : 27);
-
- private:
   // Grid geometry for this build: periodic axes fixed at configure(), the others span the
   // bounding box of the particles with cells of size 2h (enlarged if memory demands).
-  void grid_for(const double* pos, std::size_t n) {
+  void grid_for(const double* pos, std::size_t n, int nt) {
     std::array<double, D> bb_lo, bb_hi;
-    bb_lo.fill(std::numeric_limits<double>::infinity());
-    bb_hi.fill(-std::numeric_limits<double>::infinity());
+    double mn[D], mx[D];  // one parallel pass for all axes (min/max: order-independent)
+    for (int d = 0; d < D; ++d) {
+      mn[d] = std::numeric_limits<double>::infinity();
+      mx[d] = -mn[d];
+    }
+#pragma omp parallel for num_threads(nt) schedule(static) reduction(min : mn[:D]) reduction(max : mx[:D])
     for (std::size_t i = 0; i < n; ++i)
       for (int d = 0; d < D; ++d) {
-        bb_lo[d] = std::min(bb_lo[d], pos[i * D + d]);
-        bb_hi[d] = std::max(bb_hi[d], pos[i * D + d]);
+        mn[d] = std::min(mn[d], pos[i * D + d]);
+        mx[d] = std::max(mx[d], pos[i * D + d]);
       }
+    for (int d = 0; d < D; ++d) {
+      bb_lo[d] = mn[d];
+      bb_hi[d] = mx[d];
+    }
     double periodic_cells = 1.0;
     for (int d = 0; d < D; ++d)
       if (periodic_[d]) periodic_cells *= cells_[d];
@@ -190,11 +234,21 @@ class CellList {
       size_[d] = size;
       cells_[d] = static_cast<std::uint32_t>(std::floor((n ? bb_hi[d] - bb_lo[d] : 0.0) / size) + 1.0);
     }
+    // Numbering: the axis with the most cells slowest (ties keep the last axis), the others
+    // in order.
+    int slow = D - 1;
+    for (int d = 0; d < D; ++d)
+      if (cells_[d] > cells_[slow]) slow = d;
+    int a = 0;
+    for (int d = 0; d < D; ++d)
+      if (d != slow) perm_[a++] = d;
+    perm_[D - 1] = slow;
   }
 
   std::array<bool, D> periodic_{};
   std::array<double, D> lo_{}, length_{}, size_{};
   std::array<std::uint32_t, D> cells_{};
+  std::array<int, D> perm_{};  // numbering axis a (0 fastest) is physical axis perm_[a]
   double support_ = 0.0;
   std::size_t n_ = 0;
   std::vector<std::uint32_t> start_, fill_, cell_of_, order_;

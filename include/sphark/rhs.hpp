@@ -78,11 +78,36 @@ class OdeSystem {
   long evaluations_ = 0;
 };
 
+// What a particle of the state is. Everything but gas is boundary machinery (SPEC §2): it
+// takes part in the sums (7)–(9) as a neighbour; its own derivatives are those of its kind.
+enum class ParticleKind : std::uint8_t {
+  gas,       // evolves by (7)–(10)
+  inflow,    // inflow zone: moves with the prescribed velocity, state fixed (§2.3)
+  buffer,    // outflow buffer zone: moves on with the state it had at the outlet (§2.3)
+  monaghan,  // Monaghan wall particle: fixed position and state, repulsive force (25) (§2.1)
+  morris,    // Morris wall particle: fixed position, zero velocity, ρ and E evolve (§2.2)
+};
+
 // The SPH system of one scene, dimension-erased: the runtime Scene picks a compiled
 // specialisation once, at construction (DESIGN.md principle 2).
 class System : public OdeSystem {
  public:
   std::size_t state_size() const override { return layout_.size(); }
+
+  // The kind of each particle of the state; null: all are gas (a scene without walls or
+  // flow boundaries).
+  virtual const std::vector<ParticleKind>* kinds() const { return nullptr; }
+  bool is_gas(std::size_t i) const {
+    const auto* k = kinds();
+    return !k || (*k)[i] == ParticleKind::gas;
+  }
+  // Between steps (DESIGN "BoundaryActions"): inflow, outflow and re-entry on the state y.
+  // Returns the new state when particles were created, removed or reset — the integrator
+  // must then be re-initialised with it — or nothing.
+  virtual bool has_particle_actions() const { return false; }
+  virtual std::optional<std::vector<double>> update_particle_set(double /*t*/, std::span<const double> /*y*/) {
+    return std::nullopt;
+  }
 
   // Number of threads the pair loop uses (0: OpenMP's default).
   virtual void set_threads(int threads) = 0;

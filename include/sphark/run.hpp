@@ -5,12 +5,17 @@
 #include <array>
 #include <iosfwd>
 #include <optional>
+#include <span>
 #include <string>
 
 #include "sphark/integrate/integrator.hpp"
 #include "sphark/scene.hpp"
 
 namespace sphark {
+
+namespace io {
+class SnapshotWriter;
+}
 
 enum class Verbosity { quiet, normal, verbose };
 
@@ -21,6 +26,14 @@ struct RunOptions {
   Verbosity verbosity = Verbosity::normal;
   bool progress = false;       // a live progress line (the CLI sets it when stderr is a terminal)
   std::ostream* log = nullptr; // messages (stderr in the CLI); nullptr: silent
+  // Restart: continue from snapshot `restart_snapshot` of the earlier output `restart`
+  // (negative: counted from the end, −1 = the last). The state, time, step and ids come from
+  // the snapshot; everything else from `scene` (so output.times may extend the run), whose
+  // physics (dimension, γ, h, viscosity, boundaries, domain, particle ids and masses) must be
+  // that of the case stored in the file, else CaseError. Output times ≤ the restart time are
+  // skipped; the restart state is the new file's first snapshot (if initial_snapshot).
+  std::string restart;
+  long restart_snapshot = -1;
 };
 
 // Conserved totals of a state: Σ m, Σ m u, Σ m (½|u|² + E).
@@ -38,6 +51,8 @@ struct RunSummary {
   IntegratorCounters counters;
   double wall_seconds = 0.0;
   Totals initial, final;
+  double start_time = 0.0;     // 0, or the restart time
+  long start_step = 0;         // 0, or the step of the restart snapshot
   bool failed = false;
   std::string error;           // time, step, particle and reason when failed
 };
@@ -46,6 +61,11 @@ struct RunSummary {
 // last state written as a final snapshot); throws CaseError for a scene that cannot be set up
 // and std::runtime_error for an output that cannot be written (before any step is taken).
 RunSummary run(const Scene& scene, const RunOptions& options);
+
+// Writes the state y of `system` at time t as one snapshot of `out` (what run() writes;
+// periodic coordinates wrapped into the domain). For users driving their own integrator.
+void write_state_snapshot(io::SnapshotWriter& out, const System& system, std::span<const double> y, double t,
+                          long step);
 
 // Exit statuses of `sphark run` (documented in the README).
 enum ExitStatus : int {

@@ -5,14 +5,34 @@
 
 #include <array>
 #include <cstddef>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "sphark/external_force.hpp"
+
 namespace sphark {
 
-// What happens at one side of the domain along one axis (SPEC §2).
-enum class BoundaryKind { free, periodic };
+// What happens at one side of the domain along one axis (SPEC §2):
+//   free      matter–vacuum boundary, nothing special (§2.5)
+//   periodic  the opposite side continues the domain (both sides)
+//   monaghan  a solid wall of Monaghan virtual particles with the repulsive force (25) (§2.1)
+//   morris    a solid wall of Morris particles, several fixed layers whose ρ, E evolve (§2.2)
+//   inflow    particles enter in the [boundary.inflow] state (§2.3)
+//   outflow   particles leave (plain, or through a buffer zone) (§2.3)
+//   reentry   inflow equal to outflow: a particle leaving through one side comes back at the
+//             other with the initial state, seam search (26) (§2.4; both sides)
+enum class BoundaryKind { free, periodic, monaghan, morris, inflow, outflow, reentry };
+
+// The repulsive force (25) of Monaghan walls. 0 = the default: D = the largest c² + |u|² of
+// the initial regions (SPEC: "of the order of the square of the largest expected speed");
+// r0 = half the lattice spacing, the distance of the first gas layer from the wall line, so
+// the force vanishes at the start.
+struct MonaghanWall {
+  double D = 0.0;
+  double r0 = 0.0;
+};
 
 // A primitive gas state: density ρ, pressure p, velocity u (components beyond the
 // dimension are zero).
@@ -28,6 +48,40 @@ struct Region {
   std::array<double, 3> min{0.0, 0.0, 0.0};
   std::array<double, 3> max{0.0, 0.0, 0.0};
   GasState state;
+  // [[regions]] velocity_radial = v: adds v r̂ to the velocity, r̂ the unit vector from the
+  // domain centre (0 at the centre); v < 0 is a radial inflow (Noh's implosion: v = −1).
+  double velocity_radial = 0.0;
+};
+
+// [blast]: energy deposited at a point (Sedov–Taylor): `energy` (total, not per mass) is added
+// to the internal energy of the gas particles within `radius` of `centre` (default the domain
+// centre), the specific energy of each in proportion to the cubic spline (6) W(|r − centre|)
+// of support `radius`: ΔE_i = E W_i / Σ_j m_j W_j (smooth; a top hat blows up, setup.cpp).
+struct Blast {
+  double energy = 0.0;
+  double radius = 0.0;
+  std::array<double, 3> centre{0.0, 0.0, 0.0};
+};
+
+// [perturbation]: a sinusoidal velocity along x, u_x += velocity · sin(2π k (x − x_min)/L_x),
+// L_x the domain length and k = wavelengths (a whole number: periodic in a periodic box).
+struct Perturbation {
+  double velocity = 0.0;
+  long wavelengths = 1;
+};
+
+// [disk]: a 2D gas disk of density ρ(r) = ρ0 / cosh(r/L) (28) out to radius R, in rotational
+// equilibrium v_φ² = r dΦ/dr + (r/ρ) dp/dr (SPEC §2.5); the alternative to [[regions]].
+// Placement and velocities: setup.hpp (make_disk).
+enum class DiskEos { isothermal, polytropic };
+struct Disk {
+  std::array<double, 3> centre{0.0, 0.0, 0.0};
+  double rho0 = 1.0;    // central density ρ0
+  double scale = 1.0;   // L
+  double radius = 1.0;  // R
+  DiskEos eos = DiskEos::isothermal;
+  double sound_speed = 0.0;  // isothermal: p = c_s² ρ
+  double K = 0.0;            // polytropic: p = K ρ^γ (γ = the scene's gamma)
 };
 
 // Monaghan artificial viscosity (11)–(12).
@@ -38,7 +92,7 @@ struct Viscosity {
   double epsilon = 0.01;
 };
 
-enum class IntegratorMethod { rk2, arkode };
+enum class IntegratorMethod { rk2, arkode, cvode };  // cvode: CVODE Adams, fixed-point iteration
 enum class StepMode { fixed, adaptive };
 
 struct IntegratorSettings {
@@ -47,8 +101,8 @@ struct IntegratorSettings {
   StepMode mode = StepMode::fixed;
   std::string table;         // SUNDIALS name ("ARKODE_HEUN_EULER_2_1_2") or "midpoint";
                              // empty: midpoint for fixed, Heun–Euler for adaptive
-  double rtol = 1e-4;        // adaptive only
-  double atol = 1e-8;        // adaptive only
+  double rtol = 1e-4;        // ARKODE adaptive and CVODE
+  double atol = 1e-8;        // ARKODE adaptive and CVODE
   // All methods: Courant number K of (22).
   double courant = 0.3;
   long max_steps = 10'000'000;  // safety net against a run that never ends
@@ -71,20 +125,34 @@ struct Scene {
   std::array<std::array<BoundaryKind, 2>, 3> boundary{};
 
   std::vector<Region> regions;
+  std::optional<Disk> disk;  // exactly one of regions and disk is given
+
+  GasState inflow;              // [boundary.inflow]: state of inflow sides
+  bool outflow_buffer = false;  // [boundary.outflow] buffer = true: buffered outflow
+  MonaghanWall monaghan;        // [boundary.monaghan]
 
   std::size_t particle_count = 0;  // requested total of gas particles
   double h_factor = 1.3;           // h = h_factor × lattice spacing
   // Replace the step of ρ and p between regions by its SPH interpolant (setup.hpp).
   bool smooth_interfaces = false;
+  std::optional<Blast> blast;  // [blast], applied after the lattice and smooth_interfaces
+  Perturbation perturbation;   // [perturbation] (none: velocity 0)
 
   Viscosity viscosity;
+  ExternalForce external;  // [external]: none unless the case asks (external_force.hpp)
   IntegratorSettings integrator;
   OutputSettings output;
 
   std::string case_text;  // the case as TOML, overrides applied (stored in the output)
 
   double end_time() const { return output.times.empty() ? 0.0 : output.times.back(); }
+  // Both sides are periodic (the reader rejects periodic on one side only).
   bool periodic(int axis) const { return boundary[axis][0] == BoundaryKind::periodic; }
+  bool has(BoundaryKind k) const {
+    for (int a = 0; a < dimension; ++a)
+      if (boundary[a][0] == k || boundary[a][1] == k) return true;
+    return false;
+  }
 };
 
 // A case file that cannot be run: the message names the key, the value and what is allowed.

@@ -42,6 +42,28 @@ struct InitialConditions {
 
 InitialConditions make_initial_conditions(const Scene& scene);
 
+// The [disk] set-up (src/setup_disk.cpp; make_initial_conditions calls it for a case with a
+// [disk]): a 2D gas disk ρ(r) = ρ0 / cosh(r/L) (28) out to r = R about disk.centre.
+//
+// Placement: equal-mass particles, m = M(R) / N with M(r) = 2π ∫ ρ r dr, on concentric rings
+// (a centre particle, then rings). Ring edges are equally spaced in the coordinate
+// k(r) = ∫ dr / Δ(r), Δ(r) = sqrt(m/ρ(r)) the local spacing, so every ring is about one local
+// spacing wide; a ring holds (its annulus mass)/m particles (largest remainder: Σ = N exactly),
+// which is ≈ 2πr/Δ: particles per ring ∝ circumference, azimuthal spacing ≈ radial spacing.
+// Each ring sits at the mass midpoint of its annulus (edges moved to enclose exactly its mass,
+// the outermost edge is R), and alternate rings are turned by half a spacing. Equal masses keep
+// the SPH momentum equation (9) well behaved on a density that falls ~cosh(R/L)-fold; rings,
+// unlike a lattice, fit the circular edge and carry the rotation without a lattice direction.
+// Smoothing length (constant, the paper's scheme): h = h_factor · Δ(R), the spacing at the
+// edge, so every particle has at least the nominal neighbour count; ic.spacing = Δ(R).
+// State: ρ_i the SPH summation density of the placed particles (then, with constant h, (7)
+// keeps ρ_i equal to the summation density); p_i from disk.eos (p = c_s² ρ or K ρ^γ), E_i (10).
+// Velocities: circular, v_φ² = −r (⟨a_r⟩_SPH + ⟨a_r⟩_external), the ring-averaged radial
+// accelerations of one Rhs evaluation at rest, i.e. r dΦ/dr + (r/ρ) dp/dr with the discrete
+// pressure force the particles really feel; rings within 2h of the edge (whose kernel sees the
+// vacuum) use the continuum (r/ρ) dp/dr of (28) instead. Counter-clockwise (L_z > 0).
+InitialConditions make_disk(const Scene& scene);
+
 // PhysicsParameters of a scene for a given smoothing length.
 PhysicsParameters physics_parameters(const Scene& scene, double h);
 

@@ -8,39 +8,64 @@
 namespace sphark::cli {
 namespace {
 
+namespace sb = ::sphark::bench;
+
+// With --features: the same particles with every optional feature off ("lean": the leanest
+// specialisation), each feature alone, and all together; the cost of a feature is its time
+// relative to lean. "lean-again" repeats lean last, a measure of the timing noise: a scene
+// with the features off runs exactly the lean specialisation (they are compile-time choices).
+std::vector<sb::RhsCase> feature_cases(const sb::RhsCase& base) {
+  auto lean = base;
+  lean.viscosity = lean.periodic = lean.external = false;
+  lean.label = "lean";
+  auto visc = lean;
+  visc.viscosity = true;
+  visc.label = "+viscosity";
+  auto per = lean;
+  per.periodic = true;
+  per.label = "+periodic";
+  auto ext = lean;
+  ext.external = true;
+  ext.label = "+external";
+  auto all = lean;
+  all.viscosity = all.periodic = all.external = true;
+  all.label = "all";
+  auto again = lean;
+  again.label = "lean-again";
+  return {lean, visc, per, ext, all, again};
+}
+
 int bench_rhs_command(const std::vector<int>& dims, const std::vector<double>& counts, std::vector<int> threads,
-                      bool features, const std::string& csv, const std::string& json) {
-  std::vector<::sphark::bench::RhsResult> results;
-  std::cout << ::sphark::bench::csv_header() << "\n";
+                      bool features, bool large, int repeats, const std::string& csv, const std::string& json) {
+  std::vector<sb::RhsResult> results;
+  std::cout << sb::csv_header() << "\n";
   if (threads.empty()) threads = {1, 2};
-  for (int d : dims)
-    for (double n : counts)
+  for (int d : dims) {
+    std::vector<double> ns = counts;
+    if (large && d == 2) ns.push_back(1e7);
+    for (double n : ns)
       for (int t : threads) {
-        std::vector<::sphark::bench::RhsCase> cases;
-        ::sphark::bench::RhsCase c;
+        sb::RhsCase c;
         c.dimension = d;
         c.n = static_cast<std::size_t>(n);
         c.threads = t;
-        cases.push_back(c);
-        if (features) {
-          auto lean = c;
-          lean.viscosity = false;
-          cases.push_back(lean);
-          auto per = c;
-          per.periodic = true;
-          cases.push_back(per);
-        }
+        c.repeats = repeats;
+        const std::vector<sb::RhsCase> cases = features ? feature_cases(c) : std::vector<sb::RhsCase>{c};
+        double lean_seconds = 0.0;
         for (const auto& cc : cases) {
-          results.push_back(::sphark::bench::run_rhs(cc));
-          std::cout << ::sphark::bench::csv_row(results.back()) << std::endl;
+          results.push_back(sb::run_rhs(cc));
+          if (cc.label == "lean") lean_seconds = results.back().median_seconds;
+          if (features && lean_seconds > 0.0) results.back().relative_to_lean = results.back().median_seconds / lean_seconds;
+          std::cout << sb::csv_row(results.back()) << std::endl;
         }
       }
+  }
   if (!csv.empty()) {
     std::ofstream f(csv);
-    f << ::sphark::bench::csv_header() << "\n";
-    for (const auto& r : results) f << ::sphark::bench::csv_row(r) << "\n";
+    f << sb::csv_header() << "\n";
+    for (const auto& r : results) f << sb::csv_row(r) << "\n";
   }
-  if (!json.empty()) std::ofstream(json) << ::sphark::bench::json(results);
+  if (!json.empty()) std::ofstream(json) << sb::json(results);
   return 0;
 }
 
@@ -50,20 +75,29 @@ Command add_bench_rhs(CLI::App& bench) {
   struct Options {
     std::vector<int> dims{1, 2, 3}, threads;
     std::vector<double> counts{1e3, 1e4, 1e5, 1e6};
-    bool features = false;
+    bool features = false, large = false;
+    int repeats = 0;
     std::string csv, json;
   };
   auto o = std::make_shared<Options>();
-  auto* brhs = bench.add_subcommand("rhs", "Time the Rhs alone on perturbed lattices (median of repeated calls).");
+  auto* brhs = bench.add_subcommand(
+      "rhs",
+      "Time the Rhs alone on perturbed lattices (median of repeated calls after warm-up): ns per particle per "
+      "evaluation, ordered pair interactions per second (total and per core), the neighbour-build / pair-loop "
+      "split, mean neighbours, peak memory per particle.");
   brhs->add_option("--dims", o->dims, "Dimensions (default 1 2 3)");
   brhs->add_option("--counts", o->counts, "Particle counts (default 1e3 1e4 1e5 1e6)");
   brhs->add_option("--threads", o->threads, "Thread counts (default 1 2)");
-  brhs->add_flag("--features", o->features, "Also run each case with viscosity off and with periodic axes");
+  brhs->add_flag("--features", o->features,
+                 "Run each case as lean (viscosity, periodic seam, external force off), with each feature alone, "
+                 "and with all; report the time relative to lean");
+  brhs->add_flag("--large", o->large, "Also run 2D with 1e7 particles (about 4 GB)");
+  brhs->add_option("--repeats", o->repeats, "Timed evaluations per case (default: about 1 s worth, at least 5)");
   brhs->add_option("--csv", o->csv, "Write the results as CSV");
   brhs->add_option("--json", o->json, "Write the results as JSON");
   return [brhs, o]() -> int {
     if (!*brhs) return -1;
-    return bench_rhs_command(o->dims, o->counts, o->threads, o->features, o->csv, o->json);
+    return bench_rhs_command(o->dims, o->counts, o->threads, o->features, o->large, o->repeats, o->csv, o->json);
   };
 }
 

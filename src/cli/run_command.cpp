@@ -1,4 +1,4 @@
-// sphark run CASE [--set KEY=VALUE]... [-o FILE]
+// sphark run CASE [--set KEY=VALUE]... [-o FILE] [--restart FILE [--restart-snapshot K]]
 #include <unistd.h>
 
 #include <cstdio>
@@ -12,7 +12,8 @@ namespace sphark::cli {
 namespace {
 
 int run_command(const std::string& case_path, const std::vector<std::string>& sets, const std::string& output,
-                bool force, int threads, bool quiet, bool verbose) {
+                bool force, int threads, bool quiet, bool verbose, const std::string& restart,
+                long restart_snapshot) {
   ::sphark::Scene scene;
   try {
     scene = ::sphark::load_scene(case_path, sets);
@@ -27,6 +28,8 @@ int run_command(const std::string& case_path, const std::vector<std::string>& se
   opt.verbosity = quiet ? ::sphark::Verbosity::quiet : verbose ? ::sphark::Verbosity::verbose : ::sphark::Verbosity::normal;
   opt.progress = isatty(fileno(stderr)) != 0;
   opt.log = &std::cerr;
+  opt.restart = restart;
+  opt.restart_snapshot = restart_snapshot;
   try {
     const auto summary = ::sphark::run(scene, opt);
     return summary.failed ? ::sphark::exit_run_failed : ::sphark::exit_ok;
@@ -47,6 +50,8 @@ Command add_run(CLI::App& app) {
     std::vector<std::string> sets;
     bool force = false, quiet = false, verbose = false;
     int threads = 0;
+    std::string restart;
+    long restart_snapshot = -1;
   };
   auto o = std::make_shared<Options>();
   auto* run = app.add_subcommand("run", "Run a case file; writes FILE.h5 and FILE.xmf (ParaView).");
@@ -60,9 +65,16 @@ Command add_run(CLI::App& app) {
       ->check(CLI::NonNegativeNumber);
   auto* q = run->add_flag("-q,--quiet", o->quiet, "No messages but errors");
   run->add_flag("-v,--verbose", o->verbose, "A line per step")->excludes(q);
+  auto* r = run->add_option("--restart", o->restart,
+                            "Continue from a snapshot of an earlier output FILE (state, time, step; the physics "
+                            "of CASE must be that of the case stored in FILE; its output.times may extend the run)");
+  run->add_option("--restart-snapshot", o->restart_snapshot,
+                  "Snapshot of the --restart file to continue from: 0, 1, ... or -1 (the last, default), -2, ...")
+      ->needs(r);
   return [run, o]() -> int {
     if (!*run) return -1;
-    return run_command(o->case_path, o->sets, o->output, o->force, o->threads, o->quiet, o->verbose);
+    return run_command(o->case_path, o->sets, o->output, o->force, o->threads, o->quiet, o->verbose, o->restart,
+                       o->restart_snapshot);
   };
 }
 

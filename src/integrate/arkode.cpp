@@ -87,6 +87,7 @@ class Arkode final : public Integrator {
     cache_y_ = N_VNew_Serial(n, ctx_);
     cache_f_ = N_VNew_Serial(n, ctx_);
     last_y_ = N_VNew_Serial(n, ctx_);
+    accepted_ = N_VNew_Serial(n, ctx_);
 
     mem_ = ERKStepCreate(&Arkode::callback, t_, y_, ctx_);
     if (!mem_) throw std::runtime_error("ERKStepCreate failed");
@@ -119,6 +120,7 @@ class Arkode final : public Integrator {
     N_VDestroy(cache_y_);
     N_VDestroy(cache_f_);
     N_VDestroy(last_y_);
+    N_VDestroy(accepted_);
   }
 
   void step(double t_stop) override {
@@ -137,8 +139,12 @@ class Arkode final : public Integrator {
     }
     const double t_before = t_;
     double tret = t_;
+    N_VScale(1.0, y_, accepted_);
     const int flag = ERKStepEvolve(mem_, t_stop, y_, &tret, ARK_ONE_STEP);
     if (flag < 0) {
+      // y_ is ERKStep's stage workspace: after a failure it may hold a stage state. Put the
+      // last accepted state y(t_) back, so that state() is a real state of the run.
+      N_VScale(1.0, accepted_, y_);
       const auto* sys = dynamic_cast<const System*>(&system_);
       throw IntegrationError("ARKODE ERKStep failed: " + flag_name(flag), t_,
                              counters().steps, sys ? sys->failure() : std::nullopt);
@@ -147,7 +153,49 @@ class Arkode final : public Integrator {
     dt_ = t_ - t_before;
   }
 
+  // A new particle set. Size changed: ERKStepResize re-clones ERKStep's vectors from the new
+  // y_ (the old y_ is destroyed by replace_state, so ERKStep must never see it again), then
+  // ERKStepReset restarts from (t, y) keeping every option — in particular the first stage is
+  // evaluated afresh, not taken from a derivative of the old set. Our own vectors follow the
+  // size and the caches are dropped. Adaptive: the first step is again the CFL step of y.
+  void reinitialize(std::span<const double> y, double t) override {
+    const IntegratorCounters before = counters();
+    if (replace_state(y, t)) {
+      check(ERKStepResize(mem_, y_, 1.0, t_, nullptr, nullptr), "ERKStepResize");
+      for (N_Vector* v : {&cache_y_, &cache_f_, &last_y_, &accepted_}) {  // every vector of the state's size
+        N_VDestroy(*v);
+        *v = N_VClone(y_);
+      }
+    }
+    check(ERKStepReset(mem_, t_, y_), "ERKStepReset");
+    cache_valid_ = false;
+    last_t_valid_ = false;
+    min_cfl_since_ = std::numeric_limits<double>::infinity();
+    if (adaptive_) {
+      fill_cache();
+      check(ERKStepSetInitStep(mem_, cfl_step(system_.last_limits(), settings_.courant)), "ERKStepSetInitStep");
+    }
+    // ERKStep's counters may restart with the reset: keep ours cumulative.
+    const IntegratorCounters after = counters();
+    offset_.steps += before.steps - after.steps;
+    offset_.rejected += before.rejected - after.rejected;
+    offset_.rhs_calls += before.rhs_calls - after.rhs_calls;
+    offset_.stability_limited += before.stability_limited - after.stability_limited;
+    offset_.accuracy_limited += before.accuracy_limited - after.accuracy_limited;
+  }
+
   IntegratorCounters counters() const override {
+    IntegratorCounters c = raw_counters();
+    c.steps += offset_.steps;
+    c.rejected += offset_.rejected;
+    c.rhs_calls += offset_.rhs_calls;
+    c.stability_limited += offset_.stability_limited;
+    c.accuracy_limited += offset_.accuracy_limited;
+    return c;
+  }
+
+ private:
+  IntegratorCounters raw_counters() const {
     IntegratorCounters c;
     long v = 0;
     ERKStepGetNumSteps(mem_, &v);
@@ -167,6 +215,7 @@ class Arkode final : public Integrator {
     return c;
   }
 
+ public:
   std::string description() const override {
     return "arkode " + std::string(adaptive_ ? "adaptive" : "fixed") + " " + table_name_ +
            (adaptive_ ? " rtol=" + std::to_string(settings_.rtol) + " atol=" + std::to_string(settings_.atol) : "") +
@@ -249,12 +298,14 @@ class Arkode final : public Integrator {
   double cache_t_ = 0.0;
   bool cache_valid_ = false;
   N_Vector last_y_ = nullptr;  // input of the last evaluation at t == step_end_
+  N_Vector accepted_ = nullptr;  // y(t_) before the step in progress (restored on failure)
   double last_t_ = 0.0;
   bool last_t_valid_ = false;
   double step_end_ = std::numeric_limits<double>::quiet_NaN();
   double t_stop_ = std::numeric_limits<double>::quiet_NaN();
   double min_cfl_since_ = std::numeric_limits<double>::infinity();
   long evaluations_ = 0;
+  IntegratorCounters offset_;  // counts of ERKStep before resets (reinitialize)
 };
 
 }  // namespace

@@ -22,6 +22,23 @@ Integrator::Integrator(OdeSystem& system, std::span<const double> y0, double t0)
 
 Integrator::~Integrator() { N_VDestroy(y_); }
 
+bool Integrator::replace_state(std::span<const double> y, double t) {
+  if (y.size() != system_.state_size())
+    throw std::invalid_argument("reinitialize: the state has " + std::to_string(y.size()) + " values, the system " +
+                                std::to_string(system_.state_size()));
+  const bool resized = static_cast<std::size_t>(N_VGetLength(y_)) != y.size();
+  if (resized) {
+    N_Vector v = N_VNew_Serial(static_cast<sunindextype>(y.size()), ctx_);
+    if (!v) throw std::runtime_error("N_VNew_Serial failed");
+    N_VDestroy(y_);
+    y_ = v;
+  }
+  std::copy(y.begin(), y.end(), N_VGetArrayPointer(y_));
+  t_ = t;
+  dt_ = 0.0;
+  return resized;
+}
+
 std::span<const double> Integrator::state() const {
   return {N_VGetArrayPointer(y_), static_cast<std::size_t>(N_VGetLength(y_))};
 }
@@ -34,6 +51,7 @@ std::unique_ptr<Integrator> make_integrator(const IntegratorSettings& settings, 
   switch (settings.method) {
     case IntegratorMethod::rk2: return make_rk2(settings, system, y0, t0);
     case IntegratorMethod::arkode: return make_arkode(settings, system, y0, t0, ArkodeOptions{});
+    case IntegratorMethod::cvode: return make_cvode(settings, system, y0, t0);
   }
   throw std::invalid_argument("unknown integrator method");
 }

@@ -39,6 +39,16 @@ class Rk2 final : public Integrator {
     ++counters_.steps;
   }
 
+  // A new particle set: the stage vectors follow the state's size; a one-step method keeps
+  // no history, so nothing else depends on the past.
+  void reinitialize(std::span<const double> y, double t) override {
+    if (!replace_state(y, t)) return;
+    for (N_Vector* v : {&f0_, &f1_, &mid_}) {
+      N_VDestroy(*v);
+      *v = N_VClone(y_);
+    }
+  }
+
   IntegratorCounters counters() const override { return counters_; }
   std::string description() const override { return "rk2 (explicit midpoint (13)-(21), K = " + std::to_string(courant_) + ")"; }
 

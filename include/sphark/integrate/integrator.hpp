@@ -58,6 +58,13 @@ class Integrator {
   virtual void step(double t_stop) = 0;
   virtual IntegratorCounters counters() const = 0;
   virtual std::string description() const = 0;
+  // The particle set changed between steps (inflow, outflow, re-entry): continue from the
+  // state y at time t, whose size may differ from the current one (it must equal
+  // system().state_size()). Each integrator rebuilds what depends on the size — rk2
+  // reallocates its stages, ERKStep is resized (ERKStepResize) and reset, CVODE re-created
+  // (size changed) or re-initialised (CVodeReInit) — and restarts its step history from (t, y);
+  // the counters keep counting.
+  virtual void reinitialize(std::span<const double> y, double t) = 0;
 
   double time() const { return t_; }
   double last_step() const { return dt_; }
@@ -67,6 +74,10 @@ class Integrator {
 
  protected:
   Integrator(OdeSystem& system, std::span<const double> y0, double t0);
+  // For reinitialize(): y_ holds y (a new vector when the size changed), t_ = t.
+  // Returns true if the size changed. Throws std::invalid_argument if y.size() is not
+  // system().state_size().
+  bool replace_state(std::span<const double> y, double t);
   OdeSystem& system_;
   SundialsContext ctx_;
   N_Vector y_ = nullptr;  // owned
@@ -85,6 +96,11 @@ struct ArkodeOptions {
 };
 std::unique_ptr<Integrator> make_arkode(const IntegratorSettings& settings, OdeSystem& system,
                                         std::span<const double> y0, double t0, ArkodeOptions options);
+
+// CVODE Adams (non-stiff, fixed-point iteration), rtol/atol of the settings, the CFL step
+// (22)–(24) as CVodeSetMaxStep before every step (src/integrate/cvode.cpp).
+std::unique_ptr<Integrator> make_cvode(const IntegratorSettings& settings, OdeSystem& system,
+                                       std::span<const double> y0, double t0);
 
 // Valid ERK table names (SUNDIALS names plus "midpoint").
 const std::vector<std::string>& erk_table_names();

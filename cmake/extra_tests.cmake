@@ -1,0 +1,29 @@
+# Tests that drive the built `sphark` command, the installed package and ParaView (issue 7).
+# Labels: "cli" (command line: bad inputs, overwrite, unwritable output, SIGKILL, restart,
+# blow-ups, logs), "install" (cmake --install + the C++ and C consumers), "paraview"
+# (pvpython offscreen). All run by default; `ctest -L unit` runs the unit tests only.
+if(NOT SPHARK_BUILD_TESTS)
+  return()
+endif()
+
+# Debian's python with h5py (the python3 first on PATH may be another one: DESIGN.md).
+set(SPHARK_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with h5py and numpy for the CLI tests")
+set(_cli ${PROJECT_SOURCE_DIR}/tests/cli/cli_tests.py)
+foreach(t bad_inputs overwrite unwritable_output sigkill restart_rk2 restart_arkode_fixed restart_arkode_adaptive
+          blowup_rk2 blowup_arkode logs plot_profiles)
+  add_test(NAME cli_${t} COMMAND ${SPHARK_PYTHON} ${_cli} $<TARGET_FILE:sphark_cli> ${PROJECT_SOURCE_DIR} ${t})
+  set_tests_properties(cli_${t} PROPERTIES LABELS "cli" TIMEOUT 300)
+endforeach()
+
+add_test(NAME install_consumers
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/install/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+                 ${SPHARK_PYTHON})
+set_tests_properties(install_consumers PROPERTIES LABELS "install" TIMEOUT 600 RUN_SERIAL ON)
+
+# ParaView: the fixture installs Debian's python3-paraview if pvpython is missing.
+add_test(NAME paraview_setup COMMAND ${PROJECT_SOURCE_DIR}/tests/paraview/setup.sh)
+set_tests_properties(paraview_setup PROPERTIES FIXTURES_SETUP paraview LABELS "paraview" TIMEOUT 900)
+add_test(NAME paraview_open_output
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/paraview/paraview_test.sh $<TARGET_FILE:sphark_cli> ${PROJECT_SOURCE_DIR}
+                 ${PROJECT_BINARY_DIR}/paraview)
+set_tests_properties(paraview_open_output PROPERTIES FIXTURES_REQUIRED paraview LABELS "paraview" TIMEOUT 300)

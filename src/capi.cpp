@@ -1,0 +1,201 @@
+// The C API (include/sphark/sphark.h) over the C++ library: every entry point catches and
+// turns exceptions into a status and a thread-local message.
+#include "sphark/sphark.h"
+
+#include <exception>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "sphark/config.hpp"
+#include "sphark/io/hdf5_output.hpp"
+#include "sphark/rhs.hpp"
+#include "sphark/run.hpp"
+#include "sphark/setup.hpp"
+#include "sphark/timestep.hpp"
+
+struct sphark_system {
+  sphark::Scene scene;
+  std::unique_ptr<sphark::System> system;
+  std::vector<double> state;
+  double time = 0.0;
+  std::optional<sphark::io::SnapshotWriter> output;
+  std::string failure;  // storage for sphark_rhs_failure
+};
+
+namespace {
+
+thread_local std::string last_error;
+
+int fail(int status, const std::string& message) {
+  last_error = message;
+  return status;
+}
+
+// Runs f, mapping exceptions to statuses.
+template <class F>
+int guarded(F&& f) {
+  try {
+    return f();
+  } catch (const sphark::CaseError& e) {
+    return fail(SPHARK_ERR_CASE, e.what());
+  } catch (const std::invalid_argument& e) {
+    return fail(SPHARK_ERR_ARGUMENT, e.what());
+  } catch (const std::runtime_error& e) {
+    return fail(SPHARK_ERR_IO, e.what());
+  } catch (const std::exception& e) {
+    return fail(SPHARK_ERR_INTERNAL, e.what());
+  } catch (...) {
+    return fail(SPHARK_ERR_INTERNAL, "unknown error");
+  }
+}
+
+bool check_system(const sphark_system* s) {
+  if (s) return true;
+  last_error = "sphark: NULL system";
+  return false;
+}
+
+}  // namespace
+
+extern "C" {
+
+sphark_system* sphark_create(const char* case_path, const char* const* overrides, int n_overrides) {
+  std::unique_ptr<sphark_system> s;
+  const int status = guarded([&] {
+    if (!case_path) return fail(SPHARK_ERR_ARGUMENT, "sphark_create: NULL case path");
+    std::vector<std::string> sets;
+    for (int i = 0; i < n_overrides; ++i)
+      if (overrides && overrides[i]) sets.emplace_back(overrides[i]);
+    auto sys = std::make_unique<sphark_system>();
+    sys->scene = sphark::load_scene(case_path, sets);
+    sphark::InitialConditions ic = sphark::make_initial_conditions(sys->scene);
+    try {
+      sys->system = sphark::make_system(ic.parameters, ic.constants);
+    } catch (const std::invalid_argument& e) {
+      throw sphark::CaseError(sys->scene.name + ": " + e.what());
+    }
+    sys->state = std::move(ic.state);
+    s = std::move(sys);
+    return int{SPHARK_OK};
+  });
+  if (status != SPHARK_OK) return nullptr;
+  last_error.clear();
+  return s.release();
+}
+
+void sphark_destroy(sphark_system* s) {
+  if (!s) return;
+  if (s->output) guarded([&] {
+      s->output->close();
+      return int{SPHARK_OK};
+    });
+  delete s;
+}
+
+const char* sphark_last_error(void) { return last_error.c_str(); }
+
+const char* sphark_status_string(int status) {
+  switch (status) {
+    case SPHARK_OK: return "ok";
+    case SPHARK_ERR_CASE: return "bad case file";
+    case SPHARK_ERR_IO: return "output error";
+    case SPHARK_ERR_ARGUMENT: return "bad argument";
+    case SPHARK_ERR_INTERNAL: return "internal error";
+    default: return "unknown status";
+  }
+}
+
+int sphark_dimension(const sphark_system* s) { return check_system(s) ? s->scene.dimension : 0; }
+size_t sphark_particle_count(const sphark_system* s) { return check_system(s) ? s->system->particle_count() : 0; }
+size_t sphark_state_size(const sphark_system* s) { return check_system(s) ? s->system->state_size() : 0; }
+double sphark_gamma(const sphark_system* s) { return check_system(s) ? s->scene.gamma : 0.0; }
+double sphark_smoothing_length(const sphark_system* s) { return check_system(s) ? s->system->h() : 0.0; }
+
+sphark_rhs_fn sphark_rhs_function(void) { return &sphark::rhs; }
+
+void* sphark_rhs_user_data(sphark_system* s) {
+  // sphark::rhs expects an OdeSystem*: convert explicitly (System derives from it).
+  return check_system(s) ? static_cast<sphark::OdeSystem*>(s->system.get()) : nullptr;
+}
+
+const char* sphark_rhs_failure(const sphark_system* s) {
+  if (!check_system(s)) return "";
+  auto* self = const_cast<sphark_system*>(s);
+  const auto& f = s->system->failure();
+  self->failure = f ? "particle id " + std::to_string(f->particle_id) + ": " + f->reason + " at t = " +
+                          std::to_string(f->time)
+                    : std::string();
+  return self->failure.c_str();
+}
+
+int sphark_get_state(const sphark_system* s, double* y, size_t n) {
+  if (!check_system(s)) return SPHARK_ERR_ARGUMENT;
+  if (!y || n != s->state.size())
+    return fail(SPHARK_ERR_ARGUMENT, "sphark_get_state: array of " + std::to_string(n) + " values, the state has " +
+                                         std::to_string(s->state.size()));
+  std::copy(s->state.begin(), s->state.end(), y);
+  return SPHARK_OK;
+}
+
+int sphark_set_state(sphark_system* s, const double* y, size_t n, double t) {
+  if (!check_system(s)) return SPHARK_ERR_ARGUMENT;
+  if (!y || n != s->state.size())
+    return fail(SPHARK_ERR_ARGUMENT, "sphark_set_state: array of " + std::to_string(n) + " values, the state has " +
+                                         std::to_string(s->state.size()));
+  std::copy(y, y + n, s->state.begin());
+  s->time = t;
+  return SPHARK_OK;
+}
+
+double sphark_time(const sphark_system* s) { return check_system(s) ? s->time : 0.0; }
+double sphark_courant(const sphark_system* s) { return check_system(s) ? s->scene.integrator.courant : 0.0; }
+
+double sphark_cfl_step(const sphark_system* s) {
+  return check_system(s) ? sphark::cfl_step(s->system->last_limits(), s->scene.integrator.courant) : 0.0;
+}
+
+double sphark_step_towards(const sphark_system* s, double t, double t_stop) {
+  return check_system(s) ? sphark::step_towards(t, t_stop, sphark_cfl_step(s)) : 0.0;
+}
+
+size_t sphark_output_count(const sphark_system* s) { return check_system(s) ? s->scene.output.times.size() : 0; }
+
+double sphark_output_time(const sphark_system* s, size_t k) {
+  if (!check_system(s) || k >= s->scene.output.times.size()) return std::numeric_limits<double>::quiet_NaN();
+  return s->scene.output.times[k];
+}
+
+int sphark_open_output(sphark_system* s, const char* path, int overwrite) {
+  if (!check_system(s)) return SPHARK_ERR_ARGUMENT;
+  return guarded([&] {
+    const std::string file = path                       ? std::string(path)
+                             : !s->scene.output.file.empty() ? s->scene.output.file
+                                                             : s->scene.name + ".h5";
+    s->output.reset();
+    s->output.emplace(file, s->scene.dimension, s->scene.gamma, s->scene.case_text, overwrite != 0);
+    return int{SPHARK_OK};
+  });
+}
+
+int sphark_write_snapshot(sphark_system* s, long step) {
+  if (!check_system(s)) return SPHARK_ERR_ARGUMENT;
+  if (!s->output) return fail(SPHARK_ERR_ARGUMENT, "sphark_write_snapshot: no output open (sphark_open_output)");
+  return guarded([&] {
+    sphark::write_state_snapshot(*s->output, *s->system, s->state, s->time, step);
+    return int{SPHARK_OK};
+  });
+}
+
+int sphark_close_output(sphark_system* s) {
+  if (!check_system(s)) return SPHARK_ERR_ARGUMENT;
+  return guarded([&] {
+    if (s->output) s->output->close();
+    s->output.reset();
+    return int{SPHARK_OK};
+  });
+}
+
+}  // extern "C"

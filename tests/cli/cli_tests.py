@@ -1,0 +1,370 @@
+#!/usr/bin/python3
+"""Tests of the `sphark run` command as a user meets it (issue 7): bad case files, existing
+and unwritable outputs, a run killed with SIGKILL, restart, blow-ups, logs.
+
+    cli_tests.py SPHARK_EXE SOURCE_DIR TEST_NAME
+
+Each test works in a fresh temporary directory and fails with a message (exit 1).
+Needs Debian's /usr/bin/python3 with h5py and numpy.
+"""
+import os
+import re
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+import h5py
+import numpy as np
+
+SPHARK, SRC, NAME = sys.argv[1], sys.argv[2], sys.argv[3]
+CASE = os.path.join(SRC, "cases", "shock_tube_1d.toml")
+SMALL = ["--set", "particles.count=200"]
+FIELDS = ["position", "velocity", "density", "internal_energy", "pressure", "mass", "id"]
+
+
+def fail(msg):
+    print("FAIL: " + msg)
+    if not os.environ.get("SPHARK_CLI_KEEP_GOING"):
+        sys.exit(1)
+
+
+def run(args, cwd, timeout=240, env=None):
+    p = subprocess.run([SPHARK, "run"] + args, cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
+    return p.returncode, p.stdout, p.stderr
+
+
+def snapshots(path):
+    """[(time, step, {field: array})] in write order."""
+    out = []
+    with h5py.File(path, "r") as f:
+        for name in sorted(f["snapshots"], key=lambda s: (len(s), s)):
+            g = f["snapshots"][name]
+            out.append((float(g.attrs["time"]), int(g.attrs["step"]), {k: g[k][()] for k in FIELDS}))
+    return out
+
+
+def case_text(edit=None):
+    text = open(CASE).read()
+    if edit:
+        old, new = edit
+        if old not in text:
+            fail("test bug: %r not in the case file" % old)
+        text = text.replace(old, new, 1)
+    return text
+
+
+# ----------------------------------------------------------------------------------------
+def test_bad_inputs(tmp):
+    """Every class of bad case: exit 2, no output file, the message names the key (and more)."""
+    # (label, edit of shock_tube_1d.toml or None, overrides, strings the message must hold)
+    bad = [
+        ("unknown top-level key", ("\ngamma = ", "\ngama = 1.4\ngamma = "), [], ["gama", "gamma"]),
+        ("unknown key in a table", ("count = 1000", "cuont = 1000\ncount = 1000"), [], ["cuont", "particles.count"]),
+        ("unknown table", ("[viscosity]", "[viscosty]"), [], ["viscosty"]),
+        ("TOML syntax error", ("dimension = 1", "dimension = = 1"), [], ["bad.toml"]),
+        ("wrong type: string for number", ("gamma = 1.6666666666666667", 'gamma = "five thirds"'), [], ["gamma"]),
+        ("wrong type: float for integer", ("count = 1000", "count = 10.5"), [], ["particles.count"]),
+        ("gamma = 1", None, ["gamma=1.0"], ["gamma", "1"]),
+        ("gamma < 1", None, ["gamma=0.5"], ["gamma", "0.5"]),
+        ("h_factor = 0", None, ["particles.h_factor=0"], ["h_factor", "0"]),
+        ("h_factor < 0", None, ["particles.h_factor=-1.3"], ["h_factor", "-1.3"]),
+        ("courant = 0", None, ["integrator.courant=0"], ["courant"]),
+        ("courant < 0", None, ["integrator.courant=-0.3"], ["courant", "-0.3"]),
+        ("zero density", None, ["regions.0.density=0"], ["density"]),
+        ("negative density", None, ["regions.1.density=-1"], ["density", "-1"]),
+        ("negative pressure", None, ["regions.1.pressure=-0.1"], ["pressure", "-0.1"]),
+        ("region outside the domain", None, ["regions.1.max=[1.5]"], ["regions", "max", "1.5"]),
+        ("overlapping regions", None, ["regions.0.max=[0.5]"], ["regions", "overlap"]),
+        ("unknown integrator", None, ["integrator.method=rk4"], ["integrator.method", "rk4", "rk2", "arkode"]),
+        ("unknown table", None, ["integrator.method=arkode", "integrator.table=RK45"], ["integrator.table", "RK45"]),
+        ("unknown step mode", None, ["integrator.method=arkode", "integrator.mode=variable"], ["integrator.mode", "variable"]),
+        ("zero particles", None, ["particles.count=0"], ["particles.count", "0"]),
+        ("bad dimension", None, ["dimension=4"], ["dimension", "4"]),
+        ("bad boundary kind", None, ["boundary.x=reflecting"], ["boundary", "reflecting"]),
+        ("output times not increasing", None, ["output.times=[0.2, 0.1]"], ["output.times"]),
+        ("negative output time", None, ["output.times=[-0.1]"], ["output.times"]),
+        ("override of an unknown key", None, ["particles.cuont=200"], ["particles.cuont", "particles.count"]),
+        ("override without =", None, ["particles.count"], ["particles.count"]),
+        ("domain min >= max", None, ["domain.max=[-1.0]"], ["domain"]),
+        ("missing required key", ("count = 1000", ""), [], ["particles.count"]),
+        ("missing case file", "MISSING", [], ["no_such_case.toml"]),
+    ]
+    out = os.path.join(tmp, "out.h5")
+    messages = []
+    for label, edit, sets, needles in bad:
+        path = os.path.join(tmp, "bad.toml")
+        if edit == "MISSING":
+            path = os.path.join(tmp, "no_such_case.toml")
+        else:
+            with open(path, "w") as f:
+                f.write(case_text(edit))
+        args = [path, "-o", out]
+        for s in sets:
+            args += ["--set", s]
+        code, _, err = run(args, tmp)
+        msg = err.strip()
+        messages.append((label, code, msg))
+        if code != 2:
+            fail("%s: exit status %d, expected 2; stderr: %s" % (label, code, msg))
+        if os.path.exists(out) or os.path.exists(os.path.join(tmp, "out.xmf")):
+            fail("%s: an output file was created" % label)
+        for n in needles:
+            if n not in msg:
+                fail("%s: message lacks %r: %s" % (label, n, msg))
+    for label, code, msg in messages:
+        print("%-28s exit %d  %s" % (label, code, msg))
+    print("%d bad inputs: exit 2, no output, message names the key" % len(bad))
+
+
+def test_overwrite(tmp):
+    out = "st.h5"
+    code, _, err = run([CASE, "-q", "-o", out] + SMALL + ["--set", "output.times=[0.01]"], tmp)
+    if code != 0:
+        fail("first run: exit %d: %s" % (code, err))
+    before = os.stat(os.path.join(tmp, out)).st_mtime_ns
+    code, _, err = run([CASE, "-q", "-o", out] + SMALL + ["--set", "output.times=[0.01]"], tmp)
+    if code != 3 or "already exists" not in err or out not in err:
+        fail("second run without --force: exit %d (expected 3), stderr: %s" % (code, err))
+    if os.stat(os.path.join(tmp, out)).st_mtime_ns != before:
+        fail("the existing output was modified")
+    print("without --force: exit 3:", err.strip())
+    code, _, err = run([CASE, "-q", "-o", out, "--force"] + SMALL + ["--set", "output.times=[0.02]"], tmp)
+    if code != 0:
+        fail("--force: exit %d: %s" % (code, err))
+    snaps = snapshots(os.path.join(tmp, out))
+    if [s[0] for s in snaps] != [0.0, 0.02]:
+        fail("--force did not replace the file: times %s" % [s[0] for s in snaps])
+    print("with --force: exit 0, file replaced")
+
+
+def test_unwritable_output(tmp):
+    # A directory that does not exist, and a path below a regular file: both fail at once
+    # (before any step: a long run must not be lost at its end), exit 3, nothing created.
+    blocker = os.path.join(tmp, "file")
+    open(blocker, "w").close()
+    for out in [os.path.join(tmp, "no", "such", "dir", "x.h5"), os.path.join(blocker, "x.h5")]:
+        t0 = time.time()
+        # 10^5 particles to t = 10 would take hours: the failure must come before the run.
+        code, _, err = run([CASE, "-o", out, "--set", "particles.count=100000", "--set", "output.times=[10.0]"], tmp,
+                           timeout=60)
+        dt = time.time() - t0
+        if code != 3 or out not in err:
+            fail("%s: exit %d (expected 3), stderr: %s" % (out, code, err))
+        if dt > 20:
+            fail("%s: failed only after %.1f s" % (out, dt))
+        print("%s: exit 3 after %.2f s: %s" % (out, dt, err.strip().splitlines()[-1]))
+
+
+def test_sigkill(tmp):
+    out = os.path.join(tmp, "killed.h5")
+    times = "[" + ",".join("%.3f" % (0.002 * k) for k in range(1, 2001)) + "]"  # t = 4: never finishes here
+    p = subprocess.Popen([SPHARK, "run", CASE, "-q", "-o", out, "--set", "particles.count=2000",
+                          "--set", "output.times=" + times], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    # Kill when at least 5 snapshots are on disk (the .xmf is rewritten after each flush).
+    deadline = time.time() + 120
+    xmf = out[:-3] + ".xmf"
+    while time.time() < deadline:
+        if os.path.exists(xmf) and open(xmf).read().count("<Grid ") - 1 >= 5:
+            break
+        if p.poll() is not None:
+            fail("the run ended before it was killed: %s" % p.stderr.read().decode())
+        time.sleep(0.05)
+    time.sleep(0.3)  # mid-way through writing something, most likely
+    p.send_signal(signal.SIGKILL)
+    p.wait()
+    if p.returncode != -signal.SIGKILL:
+        fail("child not killed by SIGKILL: %s" % p.returncode)
+    snaps = snapshots(out)  # opens without h5clear
+    xmf_grids = open(xmf).read().count("<Grid ") - 1
+    if len(snaps) < 5:
+        fail("only %d snapshots readable" % len(snaps))
+    for k, (t, step, d) in enumerate(snaps):
+        if abs(t - 0.002 * k) > 1e-12 or len(d["density"]) != 2000 or not np.all(np.isfinite(d["density"])):
+            fail("snapshot %d: t = %g, %d particles" % (k, t, len(d["density"])))
+    if xmf_grids > len(snaps):
+        fail("the .xmf lists %d snapshots, the file has %d" % (xmf_grids, len(snaps)))
+    with h5py.File(out, "r") as f:
+        k = len(f["diagnostics/time"])
+        last = snaps[-1][1]
+        if k < last:
+            fail("diagnostics: %d rows, last snapshot at step %d" % (k, last))
+    print("killed after %d snapshots on disk (xmf lists %d), last at t = %g step %d; %d diagnostics rows" %
+          (len(snaps), xmf_grids, snaps[-1][0], snaps[-1][1], k))
+
+
+def restart_test(tmp, sets, bitwise):
+    times = ["--set", "output.times=[0.05, 0.1, 0.15]"]
+    code, _, err = run([CASE, "-q", "-o", "full.h5"] + SMALL + sets + times, tmp)
+    if code != 0:
+        fail("uninterrupted run: exit %d: %s" % (code, err))
+    # The "interrupted" run: the same case stopped at t = 0.05 ...
+    code, _, err = run([CASE, "-q", "-o", "first.h5"] + SMALL + sets + ["--set", "output.times=[0.05]"], tmp)
+    if code != 0:
+        fail("first part: exit %d: %s" % (code, err))
+    # ... and continued from its last snapshot with the full schedule, and from snapshot 0.
+    code, _, err = run([CASE, "-o", "second.h5", "--restart", "first.h5"] + SMALL + sets + times, tmp)
+    if code != 0:
+        fail("restart: exit %d: %s" % (code, err))
+    print(err.strip())
+    code, _, err = run([CASE, "-q", "-o", "from0.h5", "--restart", "first.h5", "--restart-snapshot", "0"] + SMALL +
+                       sets + times, tmp)
+    if code != 0:
+        fail("restart from snapshot 0: exit %d: %s" % (code, err))
+    full = {t: (s, d) for t, s, d in snapshots(os.path.join(tmp, "full.h5"))}
+    worst = 0.0
+    for name, expect_times in [("second.h5", [0.05, 0.1, 0.15]), ("from0.h5", [0.0, 0.05, 0.1, 0.15])]:
+        got = snapshots(os.path.join(tmp, name))
+        if [g[0] for g in got] != expect_times:
+            fail("%s: snapshot times %s, expected %s" % (name, [g[0] for g in got], expect_times))
+        for t, step, d in got:
+            fstep, fd = full[t]
+            if step != fstep:
+                fail("%s t = %g: step %d, uninterrupted %d" % (name, t, step, fstep))
+            for k in FIELDS:
+                if bitwise:
+                    if d[k].tobytes() != fd[k].tobytes():
+                        fail("%s t = %g: %s differs from the uninterrupted run (max %g)" %
+                             (name, t, k, np.max(np.abs(d[k] - fd[k]))))
+                else:
+                    scale = max(np.max(np.abs(fd[k])), 1e-300)
+                    worst = max(worst, float(np.max(np.abs(d[k] - fd[k])) / scale))
+    with h5py.File(os.path.join(tmp, "second.h5"), "r") as a, h5py.File(os.path.join(tmp, "full.h5"), "r") as b:
+        sa, sb = a["diagnostics/step"][()], b["diagnostics/step"][()]
+        if bitwise and not np.array_equal(sa, sb[len(sb) - len(sa):]):
+            fail("diagnostics steps differ")
+        # Work, not state: a new ERKStep makes one set-up evaluation more than a continued one.
+        ea, eb = a["diagnostics/rhs_evals"][()], b["diagnostics/rhs_evals"][()]
+        extra = np.unique(ea - eb[len(eb) - len(ea):])
+        if bitwise and not (len(extra) == 1 and extra[0] in (0, 1)):
+            fail("diagnostics rhs_evals differ: %s vs %s" % (ea[:3], eb[len(eb) - len(ea):][:3]))
+        print("Rhs evaluations of the restarted run minus the uninterrupted one: %s" % extra)
+    # The physics must be that of the stored case: a different gamma is refused (exit 2).
+    code, _, err = run([CASE, "-q", "-o", "bad.h5", "--restart", "first.h5", "--set", "gamma=1.4"] + SMALL + times, tmp)
+    if code != 2 or "gamma" not in err or os.path.exists(os.path.join(tmp, "bad.h5")):
+        fail("restart with another gamma: exit %d: %s" % (code, err))
+    code, _, err = run([CASE, "-q", "-o", "bad.h5", "--restart", "first.h5", "--restart-snapshot", "7"] + SMALL + times, tmp)
+    if code != 2 or "--restart-snapshot 7" not in err:
+        fail("restart from a missing snapshot: exit %d: %s" % (code, err))
+    code, _, err = run([CASE, "-q", "-o", "first.h5", "-f", "--restart", "first.h5"] + SMALL + times, tmp)
+    if code != 2 or "another file" not in err:
+        fail("restart into its own file: exit %d: %s" % (code, err))
+    if bitwise:
+        print("restart: every snapshot, step and diagnostics row bitwise identical to the uninterrupted run")
+    else:
+        print("adaptive restart: largest relative difference to the uninterrupted run %.3g" % worst)
+        if worst > 1e-2:
+            fail("adaptive restart differs by %g" % worst)
+
+
+def test_restart_rk2(tmp):
+    restart_test(tmp, ["--set", "integrator.method=rk2"], True)
+
+
+def test_restart_arkode_fixed(tmp):
+    restart_test(tmp, ["--set", "integrator.method=arkode", "--set", "integrator.mode=fixed"], True)
+
+
+def test_restart_arkode_adaptive(tmp):
+    restart_test(tmp, ["--set", "integrator.method=arkode", "--set", "integrator.mode=adaptive",
+                       "--set", "integrator.table=ARKODE_BOGACKI_SHAMPINE_4_2_3"], False)
+
+
+def blowup_test(tmp, sets, offending_state_written):
+    out = os.path.join(tmp, "blow.h5")
+    code, _, err = run([CASE, "-o", out] + SMALL + ["--set", "integrator.courant=1.99",
+                                                    "--set", "output.times=[0.01, 0.02, 0.3]"] + sets, tmp)
+    print(err.strip())
+    if code != 1:
+        fail("exit %d, expected 1: %s" % (code, err))
+    m = re.search(r"integration stopped at t = (\S+), step (\d+): (.*) \(particle id (\d+): (.*)\)", err)
+    if not m:
+        fail("the message does not give time, step, particle id and reason: %s" % err)
+    t_fail, step_fail, pid = float(m.group(1).rstrip(",")), int(m.group(2)), int(m.group(4))
+    snaps = snapshots(out)
+    t_last, s_last, d = snaps[-1]
+    if abs(t_last - t_fail) > 1e-9 * t_fail or s_last != step_fail:
+        fail("last snapshot at t = %.10g step %d, the failure at t = %.10g step %d" % (t_last, s_last, t_fail, step_fail))
+    finite = all(np.all(np.isfinite(d[k])) for k in FIELDS)
+    bad = d["density"][d["id"] == pid]
+    if offending_state_written:
+        # rk2: the state the Rhs refused is the last accepted one (the corrector of the step
+        # before produced it): the snapshot shows the offending particle.
+        if not (len(bad) == 1 and bad[0] <= 0):
+            fail("the last snapshot is not the offending state: particle %d has density %s" % (pid, bad))
+        what = "the offending (last accepted) state, particle %d at density %g" % (pid, bad[0])
+    else:
+        # ARKODE: the failing step is not accepted; the last accepted state is written.
+        if not (finite and np.all(d["density"] > 0) and np.all(d["internal_energy"] >= 0)):
+            fail("the last snapshot is not a physical state")
+        what = "the last accepted (physical) state, before the refused step"
+    print("exit 1; last snapshot at t = %.10g, step %d: %s (%d snapshots in all)" % (t_last, s_last, what, len(snaps)))
+
+
+def test_blowup_rk2(tmp):
+    blowup_test(tmp, ["--set", "integrator.method=rk2"], True)
+
+
+def test_blowup_arkode(tmp):
+    blowup_test(tmp, ["--set", "integrator.method=arkode"], False)
+
+
+def test_logs(tmp):
+    args = [CASE, "-o", "a.h5", "-f"] + SMALL + ["--set", "output.times=[0.05]"]
+    code, out, err = run(args + ["--quiet"], tmp)
+    if code != 0 or err.strip() or out.strip():
+        fail("--quiet printed something (exit %d): %r %r" % (code, out, err))
+    code, _, err = run(args, tmp)
+    lines = err.strip().splitlines()
+    if code != 0 or len(lines) != 2 or not lines[1].startswith("sphark: done:"):
+        fail("normal: expected a header and a summary line: %r" % err)
+    for needle in ["steps", "Rhs evaluations", "s wall", "mass error", "momentum change", "energy drift"]:
+        if needle not in lines[1]:
+            fail("summary lacks %r: %s" % (needle, lines[1]))
+    if "\r" in err:
+        fail("progress line written to a non-terminal")
+    code, _, err = run(args + ["--verbose"], tmp)
+    steps = [l for l in err.splitlines() if l.startswith("step ")]
+    n = int(re.search(r"done: (\d+) steps", err).group(1))
+    if code != 0 or len(steps) != n:
+        fail("--verbose: %d step lines for %d steps" % (len(steps), n))
+    # On a terminal: the live progress line with time, step, dt, particles and time left.
+    # `script` gives the child a pseudo-terminal.
+    cmd = " ".join([SPHARK, "run", CASE, "-o", "b.h5", "-f", "--set", "particles.count=3000",
+                    "--set", "output.times=[0.3]"])
+    p = subprocess.run(["script", "-qec", cmd, "/dev/null"], cwd=tmp, capture_output=True, text=True, timeout=240)
+    if p.returncode != 0:
+        fail("run under a pseudo-terminal: exit %d: %s" % (p.returncode, p.stdout))
+    prog = [s for s in p.stdout.split("\r") if "left ~" in s]
+    if not prog:
+        fail("no progress line on a terminal: %r" % p.stdout[-500:])
+    for needle in ["t = ", "step ", "dt = ", "n = 3000", "left ~"]:
+        if needle not in prog[-1]:
+            fail("progress line lacks %r: %r" % (needle, prog[-1]))
+    print("quiet: silent; normal: header + summary: %s" % lines[1])
+    print("verbose: %d step lines; terminal progress: %r" % (len(steps), prog[-1].strip()))
+
+
+def test_plot_profiles(tmp):
+    """tools/plot_profiles.py on a shock-tube output: its exact solver gives the case's p*, u*."""
+    code, _, err = run([CASE, "-q", "-o", "st.h5"] + SMALL, tmp)
+    if code != 0:
+        fail("run: exit %d: %s" % (code, err))
+    p = subprocess.run([sys.executable, os.path.join(SRC, "tools", "plot_profiles.py"), "st.h5", "-o", "st.png"],
+                       cwd=tmp, capture_output=True, text=True, timeout=120)
+    print(p.stdout.strip(), p.stderr.strip())
+    m = re.search(r"exact p\* = (\S+), u\* = (\S+) ->", p.stdout)
+    if p.returncode != 0 or not m:
+        fail("plot_profiles.py: exit %d" % p.returncode)
+    # SPEC §3 / cases/shock_tube_1d.toml: p* = 0.51123, u* = 0.48634.
+    if abs(float(m.group(1)) - 0.51123) > 1e-5 or abs(float(m.group(2)) - 0.48634) > 1e-5:
+        fail("exact star state %s, %s" % m.groups())
+    if os.path.getsize(os.path.join(tmp, "st.png")) < 10000:
+        fail("no PNG written")
+
+
+if __name__ == "__main__":
+    with tempfile.TemporaryDirectory(prefix="sphark-cli-") as tmp:
+        globals()["test_" + NAME](tmp)
+    print("PASS", NAME)

@@ -17,31 +17,11 @@ namespace {
 template <int D>
 std::size_t count_pairs(const std::vector<double>& pos, const PhysicsParameters& p) {
   CellList<D> cl;
-  std::array<bool, D> per;
-  std::array<double, D> lo, hi;
-  for (int d = 0; d < D; ++d) {
-    per[d] = p.periodic[d];
-    lo[d] = p.domain_min[d];
-    hi[d] = p.domain_max[d];
-  }
   const double support = 2.0 * p.h;
-  cl.configure(per, lo, hi, support);
+  cl.configure(p.periodic, p.domain_min, p.domain_max, support);
   cl.build(pos.data(), pos.size() / D);
   std::size_t pairs = 0;
-  NeighbourSegment<D> seg[CellList<D>::max_segments];
-  for (std::size_t c = 0; c < cl.cell_count(); ++c) {
-    const int ns = cl.neighbour_segments(c, seg);
-    for (std::uint32_t k = cl.cell_begin(c); k < cl.cell_end(c); ++k)
-      for (int s = 0; s < ns; ++s)
-        for (std::uint32_t j = seg[s].begin; j < seg[s].end; ++j) {
-          double r2 = 0.0;
-          for (int d = 0; d < D; ++d) {
-            const double dx = cl.coordinate(d)[k] - (cl.coordinate(d)[j] + seg[s].shift[d]);
-            r2 += dx * dx;
-          }
-          pairs += (r2 < support * support && j != k);
-        }
-  }
+  for_each_pair(cl, support, [&](std::size_t i, std::size_t j, double) { pairs += i != j; });
   return pairs;
 }
 

@@ -66,14 +66,7 @@ class SphSystem final : public System {
   SphSystem(PhysicsParameters p, ParticleConstants c)
       : System(std::move(p), std::move(c), StateLayout{D, 0, 0}), kernel_(params_.h) {
     layout_.n = particles_.mass.size();
-    std::array<bool, D> per;
-    std::array<double, D> lo, hi;
-    for (int d = 0; d < D; ++d) {
-      per[d] = params_.periodic[d];
-      lo[d] = params_.domain_min[d];
-      hi[d] = params_.domain_max[d];
-    }
-    cells_.configure(per, lo, hi, CubicSpline<D>::support * params_.h);
+    cells_.configure(params_.periodic, params_.domain_min, params_.domain_max, CubicSpline<D>::support * params_.h);
   }
 
   void set_threads(int threads) override { threads_ = threads; }

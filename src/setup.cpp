@@ -56,49 +56,29 @@ void smooth_interfaces(const PhysicsParameters& p, const std::vector<double>& ma
                        std::vector<double>& ene) {
   const std::size_t n = mass.size();
   CellList<D> cl;
-  std::array<bool, D> per;
-  std::array<double, D> lo, hi;
-  for (int d = 0; d < D; ++d) {
-    per[d] = p.periodic[d];
-    lo[d] = p.domain_min[d];
-    hi[d] = p.domain_max[d];
-  }
   const CubicSpline<D> w(p.h);
-  cl.configure(per, lo, hi, CubicSpline<D>::support * p.h);
+  const double support = CubicSpline<D>::support * p.h;
+  cl.configure(p.periodic, p.domain_min, p.domain_max, support);
   cl.build(pos.data(), n);
-  std::vector<double> prs(n);
-  for (std::size_t i = 0; i < n; ++i) prs[i] = (p.gamma - 1.0) * rho[i] * ene[i];
-  std::vector<double> new_rho(rho), new_prs(prs), new_vel(vel);
-  NeighbourSegment<D> seg[CellList<D>::max_segments];
-  const auto& order = cl.order();
-  for (std::size_t c = 0; c < cl.cell_count(); ++c) {
-    const int ns = cl.neighbour_segments(c, seg);
-    for (std::uint32_t k = cl.cell_begin(c); k < cl.cell_end(c); ++k) {
-      const std::size_t i = order[k];
-      double sm = 0.0, sv = 0.0, sp = 0.0, su[D] = {};
-      bool interface = false;
-      for (int s = 0; s < ns; ++s)
-        for (std::uint32_t jk = seg[s].begin; jk < seg[s].end; ++jk) {
-          double r2 = 0.0;
-          for (int d = 0; d < D; ++d) {
-            const double dx = cl.coordinate(d)[k] - (cl.coordinate(d)[jk] + seg[s].shift[d]);
-            r2 += dx * dx;
-          }
-          const double wij = w.value(std::sqrt(r2));
-          if (wij == 0.0) continue;
-          const std::size_t j = order[jk];
-          interface = interface || region[j] != region[i];
-          const double vol = mass[j] / rho[j];
-          sm += mass[j] * wij;
-          sv += vol * wij;
-          sp += vol * prs[j] * wij;
-          for (int d = 0; d < D; ++d) su[d] += vol * vel[j * D + d] * wij;
-        }
-      if (!interface) continue;
-      new_rho[i] = sm / sv;
-      new_prs[i] = sp / sv;
-      for (int d = 0; d < D; ++d) new_vel[i * D + d] = su[d] / sv;
-    }
+  // Σ_j m_j W_ij, Σ_j V_j W_ij, Σ_j V_j p_j W_ij, Σ_j V_j u_j W_ij with V_j = m_j/ρ_j.
+  std::vector<double> sm(n, 0.0), sv(n, 0.0), sp(n, 0.0), su(n * D, 0.0);
+  std::vector<char> interface(n, 0);
+  for_each_pair(cl, support, [&](std::size_t i, std::size_t j, double r2) {
+    const double wij = w.value(std::sqrt(r2));
+    const double vol = mass[j] / rho[j];
+    interface[i] = interface[i] || region[j] != region[i];
+    sm[i] += mass[j] * wij;
+    sv[i] += vol * wij;
+    sp[i] += vol * (p.gamma - 1.0) * rho[j] * ene[j] * wij;
+    for (int d = 0; d < D; ++d) su[i * D + d] += vol * vel[j * D + d] * wij;
+  });
+  std::vector<double> new_rho(rho), new_prs(n), new_vel(vel);
+  for (std::size_t i = 0; i < n; ++i) {
+    new_prs[i] = (p.gamma - 1.0) * rho[i] * ene[i];
+    if (!interface[i]) continue;
+    new_rho[i] = sm[i] / sv[i];
+    new_prs[i] = sp[i] / sv[i];
+    for (int d = 0; d < D; ++d) new_vel[i * D + d] = su[i * D + d] / sv[i];
   }
   rho = new_rho;
   vel = new_vel;

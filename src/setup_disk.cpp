@@ -149,23 +149,11 @@ InitialConditions make_disk(const Scene& scene) {
   std::vector<double> rho(n, 0.0), ene(n);
   {
     CellList<2> cl;
-    cl.configure({false, false}, {0.0, 0.0}, {0.0, 0.0}, CubicSpline<2>::support * h);
+    const double support = CubicSpline<2>::support * h;
+    cl.configure({false, false}, {0.0, 0.0}, {0.0, 0.0}, support);
     cl.build(pos.data(), n);
     const CubicSpline<2> w(h);
-    NeighbourSegment<2> seg[CellList<2>::max_segments];
-    const auto& order = cl.order();
-    for (std::size_t c = 0; c < cl.cell_count(); ++c) {
-      const int ns = cl.neighbour_segments(c, seg);
-      for (std::uint32_t k = cl.cell_begin(c); k < cl.cell_end(c); ++k) {
-        double sum = 0.0;
-        for (int s = 0; s < ns; ++s)
-          for (std::uint32_t jk = seg[s].begin; jk < seg[s].end; ++jk) {
-            const double dx = cl.coordinate(0)[k] - cl.coordinate(0)[jk], dy = cl.coordinate(1)[k] - cl.coordinate(1)[jk];
-            sum += m * w.value(std::sqrt(dx * dx + dy * dy));
-          }
-        rho[order[k]] = sum;
-      }
-    }
+    for_each_pair(cl, support, [&](std::size_t i, std::size_t, double r2) { rho[i] += m * w.value(std::sqrt(r2)); });
   }
   for (std::size_t i = 0; i < n; ++i) ene[i] = prof.pressure(rho[i], gamma) / ((gamma - 1.0) * rho[i]);  // (10)
 

@@ -44,6 +44,21 @@ class CellList {
   // Cells per particle above which non-periodic cells are enlarged (memory bound).
   static constexpr double max_cells_per_particle = 4.0;
 
+  // The same from 3-component arrays (a scene's or PhysicsParameters' axes; the first D used).
+  template <std::size_t N>
+    requires(N == 3 && D < 3)
+  void configure(const std::array<bool, N>& periodic, const std::array<double, N>& lo,
+                 const std::array<double, N>& hi, double support) {
+    std::array<bool, D> p;
+    std::array<double, D> l, u;
+    for (int d = 0; d < D; ++d) {
+      p[d] = periodic[d];
+      l[d] = lo[d];
+      u[d] = hi[d];
+    }
+    configure(p, l, u, support);
+  }
+
   void configure(const std::array<bool, D>& periodic, const std::array<double, D>& lo,
                  const std::array<double, D>& hi, double support) {
     periodic_ = periodic;
@@ -254,5 +269,27 @@ class CellList {
   std::vector<std::uint32_t> start_, fill_, cell_of_, order_;
   std::array<std::vector<double>, D> coord_;
 };
+
+// Every ordered pair (i, j) of the particles the list was built from (original indices, the
+// self pair included) closer than `support`: f(i, j, r²). Serial and simple, for set-up,
+// diagnostics and benchmarks; the Rhs has its own loop.
+template <int D, class F>
+void for_each_pair(const CellList<D>& cl, double support, F&& f) {
+  NeighbourSegment<D> seg[CellList<D>::max_segments];
+  const auto& order = cl.order();
+  for (std::size_t c = 0; c < cl.cell_count(); ++c) {
+    const int ns = cl.neighbour_segments(c, seg);
+    for (std::uint32_t k = cl.cell_begin(c); k < cl.cell_end(c); ++k)
+      for (int s = 0; s < ns; ++s)
+        for (std::uint32_t j = seg[s].begin; j < seg[s].end; ++j) {
+          double r2 = 0.0;
+          for (int d = 0; d < D; ++d) {
+            const double dx = cl.coordinate(d)[k] - (cl.coordinate(d)[j] + seg[s].shift[d]);
+            r2 += dx * dx;
+          }
+          if (r2 < support * support) f(std::size_t{order[k]}, std::size_t{order[j]}, r2);
+        }
+  }
+}
 
 }  // namespace sphark

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "sphark/boundary/boundaries.hpp"
 #include "sphark/config.hpp"
 #include "sphark/io/hdf5_output.hpp"
 #include "sphark/rhs.hpp"
@@ -73,7 +74,7 @@ sphark_system* sphark_create(const char* case_path, const char* const* overrides
     sys->scene = sphark::load_scene(case_path, sets);
     sphark::InitialConditions ic = sphark::make_initial_conditions(sys->scene);
     try {
-      sys->system = sphark::make_system(ic.parameters, ic.constants);
+      sys->system = sphark::make_scene_system(sys->scene, ic);  // as run(): walls, inflow, ...
     } catch (const std::invalid_argument& e) {
       throw sphark::CaseError(sys->scene.name + ": " + e.what());
     }

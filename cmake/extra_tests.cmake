@@ -10,7 +10,7 @@ endif()
 set(SPHARK_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with h5py and numpy for the CLI tests")
 set(_cli ${PROJECT_SOURCE_DIR}/tests/cli/cli_tests.py)
 foreach(t bad_inputs overwrite unwritable_output sigkill restart_rk2 restart_arkode_fixed restart_arkode_adaptive
-          blowup_rk2 blowup_arkode logs plot_profiles)
+          restart_refused_with_boundary_particles blowup_rk2 blowup_arkode logs plot_profiles)
   add_test(NAME cli_${t} COMMAND ${SPHARK_PYTHON} ${_cli} $<TARGET_FILE:sphark_cli> ${PROJECT_SOURCE_DIR} ${t})
   set_tests_properties(cli_${t} PROPERTIES LABELS "cli" TIMEOUT 300)
 endforeach()

@@ -125,6 +125,13 @@ std::string physics_difference(const Scene& a, const InitialConditions& x, const
 // Reads the restart snapshot and checks it against the set-up of `scene` (CaseError if not usable).
 RestartPoint load_restart(const Scene& scene, const InitialConditions& ic, const std::string& file, long k) {
   const std::string head = "--restart " + file + ": ";
+  // Snapshots hold the gas only; boundary particles (walls, inflow zone, outflow buffer) and
+  // the re-entry ids are not in them, so such a scene cannot be continued from one yet.
+  for (auto kind : {BoundaryKind::monaghan, BoundaryKind::morris, BoundaryKind::inflow, BoundaryKind::outflow,
+                    BoundaryKind::reentry})
+    if (scene.has(kind))
+      throw CaseError(head + "restart of a scene with walls, inflow, outflow or re-entry boundaries is not "
+                             "supported yet (a snapshot holds the gas particles only)");
   io::OutputFile out;
   try {
     out = io::read_output(file);

@@ -3,7 +3,7 @@
 # and a virtual X server (Debian's ParaView renders through X/GLX only: no EGL or OSMesa
 # build), if missing. Safe to run again.
 set -euo pipefail
-packages=(python3-paraview paraview xvfb)
+packages=(python3-paraview paraview xvfb libglx-mesa0 libgl1-mesa-dri)  # Mesa: software GLX under Xvfb
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

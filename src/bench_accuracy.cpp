@@ -107,20 +107,6 @@ bool physical_state(const CaseRun& r) {
 
 namespace {
 
-analysis::L1Errors exact_errors(const analysis::ShockTube& tube, const CaseRun& r, double gamma, double wmin,
-                                double wmax) {
-  const auto& l = r.layout;
-  const int D = l.dimension;
-  std::vector<double> x(l.n), u(l.n), rho(l.n), p(l.n);
-  for (std::size_t i = 0; i < l.n; ++i) {
-    x[i] = r.state[l.position() + i * D];
-    u[i] = r.state[l.velocity() + i * D];
-    rho[i] = r.state[l.density() + i];
-    p[i] = (gamma - 1.0) * rho[i] * r.state[l.energy() + i];  // (10)
-  }
-  return analysis::l1_errors(tube.solution, tube.x0, r.time, x, rho, p, u, wmin, wmax);
-}
-
 struct Differences {
   double density, velocity, position;
 };
@@ -216,7 +202,7 @@ std::vector<AccuracyResult> run_accuracy(const AccuracyOptions& o) {
       r.n = run.layout.n;
       r.reference_error = ref_error;
       if (!run.failed) {
-        r.l1 = exact_errors(tube, run, scene.gamma, o.window_min, o.window_max);
+        r.l1 = analysis::l1_errors_of_state(tube, run.layout, run.state, run.time, o.window_min, o.window_max);
         const auto d = difference(run, ref, o.window_min, o.window_max);
         r.dt_error_density = d.density;
         r.dt_error_velocity = d.velocity;

@@ -86,17 +86,7 @@ std::vector<IntegratorSettings> survey_settings() {
 }
 
 double l1_density(const Scene& scene, const CaseRun& r) {
-  const auto tube = analysis::shock_tube_of(scene);
-  const auto& l = r.layout;
-  const int D = l.dimension;
-  std::vector<double> x(l.n), u(l.n), rho(l.n), p(l.n);
-  for (std::size_t i = 0; i < l.n; ++i) {
-    x[i] = r.state[l.position() + i * D];
-    u[i] = r.state[l.velocity() + i * D];
-    rho[i] = r.state[l.density() + i];
-    p[i] = (scene.gamma - 1.0) * rho[i] * r.state[l.energy() + i];
-  }
-  return analysis::l1_errors(tube.solution, tube.x0, r.time, x, rho, p, u, -0.5, 0.5).density;
+  return analysis::l1_errors_of_state(analysis::shock_tube_of(scene), r.layout, r.state, r.time, -0.5, 0.5).density;
 }
 
 StabilityResult row(const std::string& part, const std::string& label, const IntegratorSettings& s, const CaseRun& r) {

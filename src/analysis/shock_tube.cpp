@@ -26,4 +26,17 @@ std::pair<double, double> default_window(const Scene& scene, double x0) {
   return {x0 - quarter, x0 + quarter};
 }
 
+L1Errors l1_errors_of_state(const ShockTube& tube, const StateLayout& l, std::span<const double> state, double t,
+                            double window_min, double window_max) {
+  const int D = l.dimension;
+  std::vector<double> x(l.n), u(l.n), rho(l.n), p(l.n);
+  for (std::size_t i = 0; i < l.n; ++i) {
+    x[i] = state[l.position() + i * D];
+    u[i] = state[l.velocity() + i * D];
+    rho[i] = state[l.density() + i];
+    p[i] = (tube.gamma - 1.0) * rho[i] * state[l.energy() + i];  // (10)
+  }
+  return l1_errors(tube.solution, tube.x0, t, x, rho, p, u, window_min, window_max);
+}
+
 }  // namespace sphark::analysis

@@ -22,10 +22,16 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
+#include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <new>
 #include <stdexcept>
+#if defined(__AVX2__) && defined(__FMA__)
+#include <immintrin.h>
+#endif
 
 #include "sphark/kernel.hpp"
 #include "sphark/neighbours.hpp"
@@ -53,6 +59,86 @@ struct CacheAligned {
 template <class T>
 using AlignedVector = std::vector<T, CacheAligned<T>>;
 
+// Compaction of candidates j ∈ [b, e) of particle i (coordinates xs, image-shifted) to the
+// pairs inside the support: appends j, r² and r_ij = x_i − x_j of each pair with r² < support²
+// at position m onwards, in order of j; returns the new count. X[d] are the cell-ordered
+// coordinates, readable up to e + 3 (the arrays are padded). The AVX2 form tests 4 candidates
+// at once and moves the accepted ones to the front with one permutation per vector (it
+// writes up to 4 entries past the returned count: the lists have that slack); both forms
+// append the same entries.
+template <int D>
+inline std::size_t compact_scalar(const double* xs, const double* const* X, std::size_t b, std::size_t e,
+                                  double support2, std::size_t m, std::size_t* NJ, double* NR2, double* const* NDX) {
+  for (std::size_t t = b; t < e; ++t) {
+    double r2 = 0.0;
+    for (int d = 0; d < D; ++d) {
+      const double dxd = xs[d] - X[d][t];
+      NDX[d][m] = dxd;
+      r2 += dxd * dxd;
+    }
+    NJ[m] = t;
+    NR2[m] = r2;
+    m += r2 < support2;
+  }
+  return m;
+}
+
+#if defined(__AVX2__) && defined(__FMA__)
+// For each 4-bit mask of accepted lanes, the permutation (as 8 × 32-bit) that moves the
+// accepted 64-bit lanes, in order, to the front.
+struct CompressTable {
+  alignas(32) std::int32_t perm[16][8];
+  constexpr CompressTable() : perm{} {
+    for (int bits = 0; bits < 16; ++bits) {
+      int out = 0;
+      for (int lane = 0; lane < 4; ++lane)
+        if (bits & (1 << lane)) {
+          perm[bits][2 * out] = 2 * lane;
+          perm[bits][2 * out + 1] = 2 * lane + 1;
+          ++out;
+        }
+    }
+  }
+};
+inline constexpr CompressTable compress_table{};
+
+template <int D>
+inline std::size_t compact(const double* xs, const double* const* X, std::size_t b, std::size_t e, double support2,
+                           std::size_t m, std::size_t* NJ, double* NR2, double* const* NDX) {
+  const __m256d s2 = _mm256_set1_pd(support2);
+  const __m256i lane = _mm256_setr_epi64x(0, 1, 2, 3);
+  const __m256i end = _mm256_set1_epi64x(static_cast<long long>(e));
+  __m256d xi[D];
+  for (int d = 0; d < D; ++d) xi[d] = _mm256_set1_pd(xs[d]);
+  for (std::size_t t = b; t < e; t += 4) {
+    const __m256i idx = _mm256_add_epi64(_mm256_set1_epi64x(static_cast<long long>(t)), lane);
+    __m256d dx[D];
+    dx[0] = _mm256_sub_pd(xi[0], _mm256_loadu_pd(X[0] + t));
+    __m256d r2 = _mm256_mul_pd(dx[0], dx[0]);
+    for (int d = 1; d < D; ++d) {
+      dx[d] = _mm256_sub_pd(xi[d], _mm256_loadu_pd(X[d] + t));
+      r2 = _mm256_fmadd_pd(dx[d], dx[d], r2);
+    }
+    const __m256d in = _mm256_and_pd(_mm256_cmp_pd(r2, s2, _CMP_LT_OQ),
+                                     _mm256_castsi256_pd(_mm256_cmpgt_epi64(end, idx)));  // and j < e
+    const int bits = _mm256_movemask_pd(in);
+    const __m256i perm = _mm256_load_si256(reinterpret_cast<const __m256i*>(compress_table.perm[bits]));
+    for (int d = 0; d < D; ++d)
+      _mm256_storeu_pd(NDX[d] + m, _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(dx[d]), perm)));
+    _mm256_storeu_pd(NR2 + m, _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(r2), perm)));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(NJ + m), _mm256_permutevar8x32_epi32(idx, perm));
+    m += static_cast<std::size_t>(std::popcount(static_cast<unsigned>(bits)));
+  }
+  return m;
+}
+#else
+template <int D>
+inline std::size_t compact(const double* xs, const double* const* X, std::size_t b, std::size_t e, double support2,
+                           std::size_t m, std::size_t* NJ, double* NR2, double* const* NDX) {
+  return compact_scalar<D>(xs, X, b, e, support2, m, NJ, NR2, NDX);
+}
+#endif
+
 // Compile-time features of the pair loop, chosen once from the scene (DESIGN.md principle 2).
 template <bool Viscous, bool Periodic>
 struct Features {
@@ -70,6 +156,7 @@ class SphSystem final : public System {
   }
 
   void set_threads(int threads) override { threads_ = threads; }
+  int threads() const override { return threads_; }
 
   int evaluate(double t, const double* y, double* ydot) override {
     const std::size_t n = layout_.n;
@@ -121,9 +208,9 @@ class SphSystem final : public System {
 
  private:
   // Per-particle quantities in cell order, one record per particle (one cache line in 2D):
-  // what a neighbour j contributes to the pair terms of (7)–(12).
+  // what a neighbour j contributes to the pair terms of (7)–(12). Positions are kept apart,
+  // one array per axis (x_), for the vector compaction.
   struct alignas(D == 2 ? 64 : 16) Particle {
-    double x[D];  // position (wrapped into the periodic box)
     double v[D];
     double m, rho;
     double pr2;  // p/ρ² with p of (10)
@@ -139,7 +226,18 @@ class SphSystem final : public System {
               int nthreads) {
     const std::size_t n = layout_.n;
     // Scratch grows once and is reused (no allocation after the first call of a given n).
-    if (part_.size() != n) part_.resize(n);
+    // One record more than particles: P[n] is the padding neighbour of pair_loop (m = 0 at
+    // the edge of the support, so all its terms are exactly 0).
+    if (part_.size() != n + 1) part_.resize(n + 1);
+    for (auto& x : x_)
+      if (x.size() != n + 4) x.assign(n + 4, 0.0);  // + 3 readable past the last (compact())
+    {
+      Particle& pad = part_[n];
+      for (int d = 0; d < D; ++d) pad.v[d] = 0.0;
+      pad.m = 0.0;
+      pad.rho = 1.0;
+      pad.pr2 = pad.c = 0.0;
+    }
     if (acc_.size() != n) acc_.resize(n);
     const auto& order = cells_.order();
     Particle* P = part_.data();
@@ -151,7 +249,7 @@ class SphSystem final : public System {
       const std::size_t i = order[k];
       Particle& p = P[k];
       for (int d = 0; d < D; ++d) {
-        p.x[d] = F::periodic ? cells_.wrap(d, pos[i * D + d]) : pos[i * D + d];
+        x_[d][k] = F::periodic ? cells_.wrap(d, pos[i * D + d]) : pos[i * D + d];
         p.v[d] = vel[i * D + d];
       }
       p.m = mass[i];
@@ -165,7 +263,7 @@ class SphSystem final : public System {
 
   // Per-thread list of the accepted neighbours of one particle (compaction → physics).
   struct NeighbourList {
-    AlignedVector<std::uint32_t> j;
+    AlignedVector<std::size_t> j;  // 64-bit like the doubles: a vector of 4 pairs is one AVX2 register
     AlignedVector<double> r2;
     std::array<AlignedVector<double>, D> dx;
     AlignedVector<double> fvr, fp, fpvr, mu;  // pair scalars, pass A → pass B
@@ -200,6 +298,8 @@ class SphSystem final : public System {
     const std::size_t in_phase[3] = {(slabs + 1) / 2 - (third ? 1 : 0), slabs / 2, third ? 1u : 0u};
     if (lists_.size() < static_cast<std::size_t>(nthreads)) lists_.resize(nthreads);
     Particle* const P = part_.data();
+    const double* X[D];
+    for (int d = 0; d < D; ++d) X[d] = x_[d].data();
     Accumulator* const A = acc_.data();
 
 #pragma omp parallel num_threads(nthreads)
@@ -218,32 +318,34 @@ class SphSystem final : public System {
             const int nseg = cells_.half_segments(c, seg);
             std::size_t candidates = 0;
             for (int s = 0; s < nseg; ++s) candidates += seg[s].end - seg[s].begin;
-            nb.reserve(candidates);
-            std::uint32_t* NJ = nb.j.data();
+            nb.reserve(candidates + lanes + 4);  // + the slack of compact()
+            std::size_t* NJ = nb.j.data();
             double* NR2 = nb.r2.data();
             double* NDX[D];
             for (int d = 0; d < D; ++d) NDX[d] = nb.dx[d].data();
 
             for (std::uint32_t k = kb; k < ke; ++k) {
               const Particle pi = P[k];
+              double xi[D];
+              for (int d = 0; d < D; ++d) xi[d] = X[d][k];
               // The candidates of the half stencil compacted, branch-free, to the pairs inside
               // the support (r < 2h). Across a periodic seam r_ij uses j's image (26).
               std::size_t m = 0;
               for (int s = 0; s < nseg; ++s) {
                 double xs[D];
-                for (int d = 0; d < D; ++d) xs[d] = F::periodic ? pi.x[d] - seg[s].shift[d] : pi.x[d];
-                const std::uint32_t b = s == 0 ? k + 1 : seg[s].begin, e = seg[s].end;
-                for (std::uint32_t t = b; t < e; ++t) {
-                  double r2 = 0.0;
-                  for (int d = 0; d < D; ++d) {
-                    const double dxd = xs[d] - P[t].x[d];
-                    NDX[d][m] = dxd;
-                    r2 += dxd * dxd;
-                  }
-                  NJ[m] = t;
-                  NR2[m] = r2;
-                  m += r2 < support2;
-                }
+                for (int d = 0; d < D; ++d) xs[d] = F::periodic ? xi[d] - seg[s].shift[d] : xi[d];
+                const std::size_t b = s == 0 ? k + 1 : seg[s].begin, e = seg[s].end;
+                m = compact<D>(xs, X, b, e, support2, m, NJ, NR2, NDX);
+              }
+              // Padded to a multiple of the vector width with the padding record P[n] at
+              // r = 2h (W' = 0: Fk = 0, r_ij = 0, m_j = 0, so every term below is exactly
+              // zero): pass A then runs no scalar remainder, which with ~10 pairs per particle
+              // cost as much as its vector part. Pass B and the μ maximum stop at m.
+              const std::size_t m_padded = (m + lanes - 1) / lanes * lanes;
+              for (std::size_t t = m; t < m_padded; ++t) {
+                NJ[t] = layout_.n;
+                NR2[t] = support2;
+                for (int d = 0; d < D; ++d) NDX[d][t] = 0.0;
               }
 
               // (6)–(12) once per pair. Pass A, vectorisable: the pair scalars and i's sums.
@@ -253,8 +355,8 @@ class SphSystem final : public System {
               double* S_fp = nb.fp.data();    // Fk P_ij
               double* S_fpvr = nb.fpvr.data();  // Fk P_ij u_ij·r_ij
               double* S_mu = nb.mu.data();    // |μ_ij| of approaching pairs
-#pragma omp simd reduction(+ : drho, de, a0, a1, a2) reduction(max : mu_max)
-              for (std::size_t t = 0; t < m; ++t) {
+#pragma omp simd reduction(+ : drho, de, a0, a1, a2)
+              for (std::size_t t = 0; t < m_padded; ++t) {
                 const Particle& pj = P[NJ[t]];
                 const double r2 = NR2[t];
                 // ∇_i W_ij = Fk r_ij with Fk = (1/r) dW/dr of (6); h/r = 1/q.
@@ -275,14 +377,11 @@ class SphSystem final : public System {
                   const double den = r2 + eps_h2;
                   const double rhobar = 0.5 * (pi.rho + pj.rho);
                   const double z = 1.0 / (den * rhobar);
-                  const double mu = h * vr * z * rhobar;
+                  const double vr_in = vr < 0.0 ? vr : 0.0;  // approaching pairs only; else Π = 0
+                  const double mu = h * vr_in * z * rhobar;
                   const double cbar = 0.5 * (pi.c + pj.c);
-                  const double Pi = mu * (beta * mu - alpha * cbar) * z * den;
-                  const double approaching = static_cast<double>(vr < 0.0);
-                  Pij += approaching * Pi;
-                  mu_abs = -approaching * mu;
-                  // μ ≥ 0 and finite here: a plain max (std::fmax is a libm call without -ffast-math).
-                  mu_max = mu_abs > mu_max ? mu_abs : mu_max;
+                  Pij += mu * (beta * mu - alpha * cbar) * z * den;
+                  mu_abs = -mu;
                 }
                 const double fvr = Fk * vr, fp = Fk * Pij;
                 S_fvr[t] = fvr;
@@ -297,6 +396,8 @@ class SphSystem final : public System {
                 if constexpr (D > 1) a1 -= mj * fp * dx[1];
                 if constexpr (D > 2) a2 -= mj * fp * dx[2];
               }
+              if constexpr (F::viscous)
+                for (std::size_t t = 0; t < m; ++t) mu_max = S_mu[t] > mu_max ? S_mu[t] : mu_max;
               // Pass B: the same terms for j (∇_j W_ji = −∇_i W_ij; u_ji·r_ji = u_ij·r_ij).
               const double mi = pi.m;
               for (std::size_t t = 0; t < m; ++t) {
@@ -361,11 +462,14 @@ class SphSystem final : public System {
   }
 
   static constexpr std::size_t min_parallel_particles = 4096;
+  // Neighbour lists are padded to a multiple of this (4 doubles: one AVX2 vector).
+  static constexpr std::size_t lanes = 4;
 
   CubicSpline<D> kernel_;
   CellList<D> cells_;
   int threads_ = 0;
   AlignedVector<Particle> part_;
+  std::array<AlignedVector<double>, D> x_;
   AlignedVector<Accumulator> acc_;
   std::vector<NeighbourList> lists_;
 };

@@ -26,6 +26,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <omp.h>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -80,7 +81,8 @@ class CellList {
   }
 
   // Positions: n points, particle-major with stride D. The per-particle passes run on
-  // `threads` threads (the result does not depend on it: the sort is stable and serial).
+  // `threads` threads (the result does not depend on it: the counting sort is stable and its
+  // parallel form places every particle where the serial one would).
   // Without store_coordinates, coordinate() stays empty (the caller uses wrap()).
   void build(const double* pos, std::size_t n, int threads = 1, bool store_coordinates = true) {
     if (n > std::numeric_limits<std::uint32_t>::max())
@@ -113,12 +115,42 @@ class CellList {
       }
       cell_of[i] = static_cast<std::uint32_t>(c);
     }
-    start_.assign(total + 1, 0);
-    for (std::size_t i = 0; i < n; ++i) ++start_[cell_of[i] + 1];
-    for (std::size_t c = 0; c < total; ++c) start_[c + 1] += start_[c];
     order_.resize(n);
-    fill_.assign(start_.begin(), start_.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) order_[fill_[cell_of[i]]++] = static_cast<std::uint32_t>(i);
+    start_.assign(total + 1, 0);
+    if (nt == 1 || n < 2 * total) {
+      for (std::size_t i = 0; i < n; ++i) ++start_[cell_of[i] + 1];
+      for (std::size_t c = 0; c < total; ++c) start_[c + 1] += start_[c];
+      fill_.assign(start_.begin(), start_.end() - 1);
+      for (std::size_t i = 0; i < n; ++i) order_[fill_[cell_of[i]]++] = static_cast<std::uint32_t>(i);
+    } else {
+      // The same stable counting sort on nt threads: thread t counts, then places, the
+      // particles of its static chunk; its slots in cell c follow those of threads < t.
+      // The order is therefore the serial one, for any thread count.
+      fill_.assign(std::size_t(nt) * total, 0);
+      std::uint32_t* const count = fill_.data();
+#pragma omp parallel num_threads(nt)
+      {
+        const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+        const std::size_t i0 = n * t / std::size_t(nt), i1 = n * (t + 1) / std::size_t(nt);
+        std::uint32_t* mine = count + t * total;
+        for (std::size_t i = i0; i < i1; ++i) ++mine[cell_of[i]];
+#pragma omp barrier
+#pragma omp single
+        {
+          std::uint32_t k = 0;
+          for (std::size_t c = 0; c < total; ++c) {
+            start_[c] = k;
+            for (std::size_t u = 0; u < std::size_t(nt); ++u) {
+              const std::uint32_t m = count[u * total + c];
+              count[u * total + c] = k;  // thread u's first slot in cell c
+              k += m;
+            }
+          }
+          start_[total] = k;
+        }  // implicit barrier
+        for (std::size_t i = i0; i < i1; ++i) order_[mine[cell_of[i]]++] = static_cast<std::uint32_t>(i);
+      }
+    }
     if (!store_coordinates) {
       for (auto& c : coord_) c.clear();
       return;

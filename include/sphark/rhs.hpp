@@ -72,6 +72,9 @@ class OdeSystem {
   const StepLimits& last_limits() const { return limits_; }
   // Evaluations so far (each call of evaluate() that computed a derivative).
   long evaluations() const { return evaluations_; }
+  // Threads the system's own loops run on (0: OpenMP's default); an integrator's vector
+  // arithmetic on the state uses as many.
+  virtual int threads() const { return 1; }
 
  protected:
   StepLimits limits_;
@@ -111,6 +114,7 @@ class System : public OdeSystem {
 
   // Number of threads the pair loop uses (0: OpenMP's default).
   virtual void set_threads(int threads) = 0;
+  int threads() const override = 0;
 
   const StateLayout& layout() const { return layout_; }
   const PhysicsParameters& parameters() const { return params_; }

@@ -124,6 +124,7 @@ class BoundarySystem final : public System {
     threads_ = threads;
     inner_->set_threads(threads);
   }
+  int threads() const override { return threads_; }
 
   const std::vector<ParticleKind>* kinds() const override { return &kinds_; }
   bool has_particle_actions() const override { return flow_; }

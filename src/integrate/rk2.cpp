@@ -9,6 +9,7 @@
 
 #include "sphark/integrate/integrator.hpp"
 #include "sphark/timestep.hpp"
+#include "vector_ops.hpp"
 
 namespace sphark {
 namespace {
@@ -31,9 +32,9 @@ class Rk2 final : public Integrator {
   void step(double t_stop) override {
     evaluate(t_, y_, f0_);
     const double dt = step_towards(t_, t_stop, cfl_step(system_.last_limits(), courant_));
-    N_VLinearSum(1.0, y_, 0.5 * dt, f0_, mid_);  // predictor: half step
+    detail::linear_sum(1.0, y_, 0.5 * dt, f0_, mid_, system_.threads());  // predictor: half step
     evaluate(t_ + 0.5 * dt, mid_, f1_);
-    N_VLinearSum(1.0, y_, dt, f1_, y_);  // corrector: full step with midpoint derivatives
+    detail::linear_sum(1.0, y_, dt, f1_, y_, system_.threads());  // corrector: full step, midpoint derivatives
     t_ += dt;
     dt_ = dt;
     ++counters_.steps;

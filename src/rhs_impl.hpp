@@ -360,8 +360,20 @@ class SphSystem final : public System {
                 const Particle& pj = P[NJ[t]];
                 const double r2 = NR2[t];
                 // ∇_i W_ij = Fk r_ij with Fk = (1/r) dW/dr of (6); h/r = 1/q.
-                const double inv_r = 1.0 / std::sqrt(r2);
-                const double q = r2 * inv_r * inv_h;
+                // One division per pair: with viscosity w = 1/(r (r² + εh²) ρ̄) gives both 1/r
+                // and z = 1/((r² + εh²) ρ̄) of (11)–(12).
+                const double r = std::sqrt(r2);
+                double inv_r, z = 0.0, den = 0.0, rhobar = 0.0;
+                if constexpr (F::viscous) {
+                  den = r2 + eps_h2;
+                  rhobar = 0.5 * (pi.rho + pj.rho);
+                  const double w = 1.0 / (r * den * rhobar);
+                  inv_r = w * den * rhobar;
+                  z = w * r;
+                } else {
+                  inv_r = 1.0 / r;
+                }
+                const double q = r * inv_h;
                 const double two_q = 2.0 - q;
                 const double inner = static_cast<double>(q < 1.0);  // a blend, not a branch
                 const double Fk = g_norm * (inner * (-3.0 + 2.25 * q) + (1.0 - inner) * (-0.75 * two_q * two_q * h * inv_r));
@@ -373,10 +385,7 @@ class SphSystem final : public System {
                 double mu_abs = 0.0;
                 if constexpr (F::viscous) {
                   // (12) μ_ij = h u_ij·r_ij / (r² + εh²) and (11) Π_ij = (−α c̄ μ + β μ²)/ρ̄, only
-                  // for approaching pairs. One division: z = 1/((r² + εh²) ρ̄).
-                  const double den = r2 + eps_h2;
-                  const double rhobar = 0.5 * (pi.rho + pj.rho);
-                  const double z = 1.0 / (den * rhobar);
+                  // for approaching pairs.
                   const double vr_in = vr < 0.0 ? vr : 0.0;  // approaching pairs only; else Π = 0
                   const double mu = h * vr_in * z * rhobar;
                   const double cbar = 0.5 * (pi.c + pj.c);

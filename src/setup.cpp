@@ -174,10 +174,17 @@ InitialConditions make_initial_conditions(const Scene& scene) {
     const double m = reg.state.density * volume(reg, dim) / static_cast<double>(nr);
     const double e = reg.state.pressure / ((scene.gamma - 1.0) * reg.state.density);  // (10)
     for (int d = 0; d < dim; ++d) dx = std::max(dx, (reg.max[d] - reg.min[d]) / static_cast<double>(counts[r][d]));
-    for (long k = 0; k < counts[r][2]; ++k)
-      for (long j = 0; j < counts[r][1]; ++j)
-        for (long i = 0; i < counts[r][0]; ++i) {
-          const long ijk[3] = {i, j, k};
+    // Lattice order: the axis with the most particles varies slowest, as the Rhs's cell order
+    // does (neighbours.hpp), so that its gather from the state reads nearly in sequence.
+    std::array<int, 3> axis{0, 1, 2};  // axis[0] fastest
+    std::stable_sort(axis.begin(), axis.begin() + dim, [&](int a, int b) { return counts[r][a] < counts[r][b]; });
+    for (long c2 = 0; c2 < counts[r][axis[2]]; ++c2)
+      for (long c1 = 0; c1 < counts[r][axis[1]]; ++c1)
+        for (long c0 = 0; c0 < counts[r][axis[0]]; ++c0) {
+          long ijk[3];
+          ijk[axis[0]] = c0;
+          ijk[axis[1]] = c1;
+          ijk[axis[2]] = c2;
           for (int d = 0; d < dim; ++d) {
             const double step = (reg.max[d] - reg.min[d]) / static_cast<double>(counts[r][d]);
             pos.push_back(reg.min[d] + (static_cast<double>(ijk[d]) + 0.5) * step);

@@ -471,8 +471,9 @@ class SphSystem final : public System {
   }
 
   static constexpr std::size_t min_parallel_particles = 4096;
-  // Neighbour lists are padded to a multiple of this (4 doubles: one AVX2 vector).
-  static constexpr std::size_t lanes = 4;
+  // Neighbour lists are padded to a multiple of this (4 doubles: one AVX2 vector). Not in 1D:
+  // with ~2 pairs per particle the padding would double the work (measured: 1D 20% slower).
+  static constexpr std::size_t lanes = D == 1 ? 1 : 4;
 
   CubicSpline<D> kernel_;
   CellList<D> cells_;

@@ -39,13 +39,12 @@ target_link_libraries(sphark
 target_include_directories(sphark PRIVATE ${HDF5_C_INCLUDE_DIRS})
 set_target_properties(sphark PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # The Rhs pair loop (issue 6): std::sqrt without its errno path (it blocks vectorisation).
-# rhs_avx2.cpp is the same code for AVX2 + FMA, chosen at run time only on a CPU that has
-# them (__builtin_cpu_supports): the build stays portable, no -march=native.
+# rhs_avx2.cpp is the same code for AVX2 + FMA (a target pragma inside, not -mavx2: see
+# src/rhs_impl.hpp), chosen at run time only on a CPU that has them (__builtin_cpu_supports):
+# the build stays portable, no -march=native.
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/rhs.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
-  if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
-    set_source_files_properties(${PROJECT_SOURCE_DIR}/src/rhs_avx2.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-mavx2;-mfma")
-  endif()
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/rhs.cpp ${PROJECT_SOURCE_DIR}/src/rhs_avx2.cpp
+                              PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
 endif()
 
 # ---- command ------------------------------------------------------------------

@@ -10,8 +10,12 @@
 // Included once per instruction set (rhs.cpp: baseline, rhs_avx2.cpp: AVX2 + FMA), each time
 // with SPHARK_KERNEL_ISA naming the namespace: the two compilations' own symbols differ, and
 // the std templates they instantiate on this file's types (anonymous namespace) stay local.
-// Keep it that way: a std template on a shared type (say std::vector<double>) instantiated
-// out of line here could be merged by the linker with the baseline one.
+// The AVX2 compilation is not done with -mavx2: only the code of this file's namespace is
+// compiled for AVX2 + FMA (SPHARK_KERNEL_AVX2: a target pragma around it). Shared
+// inline code — CellList, std::vector<std::uint32_t>, … — instantiated out of line by either
+// compilation is then baseline code in both, and whichever copy the linker keeps runs on any
+// x86-64 (with -mavx2 on the whole file, the linker could keep an AVX2 CellList::build and a
+// CPU without AVX2 would fault in the baseline Rhs).
 #pragma once
 #ifndef SPHARK_KERNEL_ISA
 #error "define SPHARK_KERNEL_ISA before including rhs_impl.hpp"
@@ -29,8 +33,14 @@
 #include <cstdint>
 #include <new>
 #include <stdexcept>
-#if defined(__AVX2__) && defined(__FMA__)
+#if defined(SPHARK_KERNEL_AVX2)
 #include <immintrin.h>
+#if defined(__clang__)
+#pragma clang attribute push(__attribute__((target("avx2,fma"))), apply_to = function)
+#else
+#pragma GCC push_options
+#pragma GCC target("avx2,fma")
+#endif
 #endif
 
 #include "sphark/kernel.hpp"
@@ -83,7 +93,7 @@ inline std::size_t compact_scalar(const double* xs, const double* const* X, std:
   return m;
 }
 
-#if defined(__AVX2__) && defined(__FMA__)
+#if defined(SPHARK_KERNEL_AVX2)
 // For each 4-bit mask of accepted lanes, the permutation (as 8 × 32-bit) that moves the
 // accepted 64-bit lanes, in order, to the front.
 struct CompressTable {
@@ -508,5 +518,13 @@ std::unique_ptr<System> make_system_for(PhysicsParameters p, ParticleConstants c
 }
 
 }  // namespace sphark::SPHARK_KERNEL_ISA
+
+#if defined(SPHARK_KERNEL_AVX2)
+#if defined(__clang__)
+#pragma clang attribute pop
+#else
+#pragma GCC pop_options
+#endif
+#endif
 
 

@@ -108,8 +108,10 @@ class CellList {
       std::size_t c = 0;
       for (int d = 0; d < D; ++d) {
         const double x = wrap(d, pos[i * D + d]);
-        const double f = std::floor((x - lo_[d]) / size_[d]);
-        // Clamp guards rounding at the upper edge (x − lo == L·(1 − ε)).
+        // (x − lo)/size is ≥ 0 up to rounding: clamped to the grid (which also guards rounding
+        // at the upper edge, x − lo == L·(1 − ε)), then truncated — floor for values ≥ 0, and
+        // no libm call in baseline x86-64 code, which has no rounding instruction.
+        const double f = (x - lo_[d]) / size_[d];
         const auto ci = static_cast<std::size_t>(std::clamp(f, 0.0, double(cells_[d] - 1)));
         c += ci * stride_phys[d];
       }

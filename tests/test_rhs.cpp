@@ -5,9 +5,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 #include <numeric>
 #include <random>
+#include <utility>
 
 #include "sphark/integrate/integrator.hpp"
 #include "sphark/rhs.hpp"
@@ -169,6 +171,31 @@ BOOST_AUTO_TEST_CASE(one_and_two_threads_bitwise_identical_in_a_strip_with_exter
     const auto f1 = evaluate(c, 1);
     const auto f2 = evaluate(c, 2);
     BOOST_TEST(std::memcmp(f1.data(), f2.data(), f1.size() * sizeof(double)) == 0);
+  }
+}
+
+BOOST_AUTO_TEST_CASE(portable_and_avx2_kernels_agree) {
+  // The AVX2 build compacts candidates with vector compares and permutations and pads the
+  // neighbour lists; the portable build does neither. Same pairs, same terms: equal to
+  // round-off (FMA contraction and the lanes' summation order differ; 1e-12 of each block's
+  // largest entry, measured ~1e-15). Without AVX2 on this CPU both are the portable kernel.
+  for (int D : {1, 2, 3}) {
+    for (bool periodic : {false, true}) {
+      const Cloud c = random_cloud(D, D == 1 ? 500 : D == 2 ? 40 : 12, 70 + D, periodic);
+      const auto fast = evaluate(c, 1);
+      setenv("SPHARK_KERNEL", "baseline", 1);
+      const auto portable = evaluate(c, 1);
+      unsetenv("SPHARK_KERNEL");
+      const StateLayout l{D, c.constants.mass.size(), 0};
+      for (auto [off, width] : {std::pair{l.velocity(), D}, {l.density(), 1}, {l.energy(), 1}}) {
+        double scale = 0.0, diff = 0.0;
+        for (std::size_t i = 0; i < l.n * width; ++i) {
+          scale = std::max(scale, std::abs(portable[off + i]));
+          diff = std::max(diff, std::abs(fast[off + i] - portable[off + i]));
+        }
+        BOOST_TEST(diff <= 1e-12 * scale, "D=" << D << " periodic " << periodic << ": " << diff << " of " << scale);
+      }
+    }
   }
 }
 

@@ -199,6 +199,7 @@ class SphSystem final : public System {
 
     const auto t0 = Clock::now();
     cells_.build(pos, n, nthreads, /*store_coordinates=*/false);
+    plan(nthreads);
     gather(pos, vel, rho, ene, gm1, nthreads);
     const auto t1 = Clock::now();
     pair_loop(nthreads);
@@ -254,8 +255,9 @@ class SphSystem final : public System {
     Accumulator* A = acc_.data();
     const double* mass = particles_.mass.data();
     const double gamma = params_.gamma;
-#pragma omp parallel for num_threads(nthreads) schedule(static)
-    for (std::size_t k = 0; k < n; ++k) {
+#pragma omp parallel num_threads(nthreads)
+    for (std::size_t part = omp_get_thread_num(); part + 1 < part_k_.size(); part += omp_get_num_threads())
+    for (std::size_t k = part_k_[part]; k < part_k_[part + 1]; ++k) {
       const std::size_t i = order[k];
       Particle& p = P[k];
       for (int d = 0; d < D; ++d) {
@@ -269,6 +271,38 @@ class SphSystem final : public System {
       p.c = std::sqrt(gamma * pi / rho[i]);
       A[k] = Accumulator{};
     }
+  }
+
+  // The slabs of the pair loop (see there) and their split among the threads: thread t owns
+  // the contiguous slabs [part_slab_[t], part_slab_[t + 1]) and their particles
+  // [part_k_[t], part_k_[t + 1]) in cell order, in the gather, the pair loop and the scatter:
+  // a particle's record and sums stay in one core's cache (with the pair loop's slabs handed
+  // out dynamically and the gather split evenly, 2 threads gained 1.5x where the bench's
+  // lattice gained 1.9x). The split balances the previous evaluation's pair count per slab
+  // (the particle count at first or when the grid changed). It decides only which thread
+  // does a slab, never the order of any sum: results do not depend on it.
+  void plan(int nthreads) {
+    const std::size_t layers = cells_.layer_count(), per_layer = cells_.cells_per_layer();
+    width_ = std::max<std::size_t>(1, layers / 256);  // geometry only, not threads
+    slabs_ = (layers + width_ - 1) / width_;
+    auto slab_begin = [&](std::size_t s) { return cells_.cell_begin(std::min(layers, s * width_) * per_layer); };
+    if (slab_cost_.size() != slabs_) {
+      slab_cost_.assign(slabs_, 0.0);
+      for (std::size_t s = 0; s < slabs_; ++s) slab_cost_[s] = double(slab_begin(s + 1) - slab_begin(s));
+    }
+    const std::size_t parts = static_cast<std::size_t>(std::max(1, nthreads));
+    double total = 0.0;
+    for (double c : slab_cost_) total += c;
+    part_slab_.assign(parts + 1, slabs_);
+    part_slab_[0] = 0;
+    double acc = 0.0;
+    std::size_t t = 1;
+    for (std::size_t s = 0; s < slabs_ && t < parts; ++s) {
+      acc += slab_cost_[s];
+      while (t < parts && acc >= total * double(t) / double(parts)) part_slab_[t++] = s + 1;
+    }
+    part_k_.resize(parts + 1);
+    for (std::size_t p = 0; p <= parts; ++p) part_k_[p] = slab_begin(part_slab_[p]);
   }
 
   // Per-thread list of the accepted neighbours of one particle (compaction → physics).
@@ -302,10 +336,8 @@ class SphSystem final : public System {
     const double alpha = params_.viscosity.alpha, beta = params_.viscosity.beta;
     const double eps_h2 = params_.viscosity.epsilon * h * h;
     const std::size_t layers = cells_.layer_count(), per_layer = cells_.cells_per_layer();
-    const std::size_t width = std::max<std::size_t>(1, layers / 256);  // geometry only, not threads
-    const std::size_t slabs = (layers + width - 1) / width;
+    const std::size_t width = width_, slabs = slabs_;
     const bool third = cells_.layer_axis_periodic() && slabs > 1 && slabs % 2 == 1;
-    const std::size_t in_phase[3] = {(slabs + 1) / 2 - (third ? 1 : 0), slabs / 2, third ? 1u : 0u};
     if (lists_.size() < static_cast<std::size_t>(nthreads)) lists_.resize(nthreads);
     Particle* const P = part_.data();
     const double* X[D];
@@ -315,11 +347,16 @@ class SphSystem final : public System {
 #pragma omp parallel num_threads(nthreads)
     {
       NeighbourList& nb = lists_[omp_get_thread_num()];
-      for (int phase = 0; phase < 3; ++phase) {
-        if (in_phase[phase] == 0) continue;  // the same on every thread: no barrier skipped unevenly
-#pragma omp for schedule(dynamic, 1)
-        for (std::size_t slot = 0; slot < in_phase[phase]; ++slot) {
-          const std::size_t slab = phase == 2 ? slabs - 1 : 2 * slot + static_cast<std::size_t>(phase);
+      const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
+      for (int phase = 0; phase < (third ? 3 : 2); ++phase) {  // the same on every thread
+        if (phase > 0) {
+#pragma omp barrier
+        }
+        for (std::size_t part = omp_get_thread_num(); part + 1 < part_slab_.size(); part += team)
+        for (std::size_t slab = part_slab_[part]; slab < part_slab_[part + 1]; ++slab) {
+          const bool alone = third && slab == slabs - 1;  // next to slab 0 across the seam
+          if (phase == 2 ? !alone : (alone || slab % 2 != static_cast<std::size_t>(phase))) continue;
+          std::size_t slab_pairs = 0;
           const std::size_t c_end = std::min(layers, (slab + 1) * width) * per_layer;
           for (std::size_t c = slab * width * per_layer; c < c_end; ++c) {
             const std::uint32_t kb = cells_.cell_begin(c), ke = cells_.cell_end(c);
@@ -433,8 +470,11 @@ class SphSystem final : public System {
               ak.drho += drho;
               ak.de += de;
               ak.mu_max = mu_max > ak.mu_max ? mu_max : ak.mu_max;
+              slab_pairs += m;
             }
           }
+          // Cost of the slab for the next evaluation's split (only this thread writes it).
+          slab_cost_[slab] = double(slab_pairs + (cells_.cell_begin(c_end) - cells_.cell_begin(slab * width * per_layer)));
         }
       }
     }
@@ -444,7 +484,6 @@ class SphSystem final : public System {
   // then the step limits (23)–(24) of every particle, reduced with min (order-independent).
   template <bool External>
   StepLimits scatter(const double* pos, const double* vel, double* ydot, int nthreads) {
-    const std::size_t n = layout_.n;
     const auto& order = cells_.order();
     double* dpos = ydot + layout_.position();
     double* dvel = ydot + layout_.velocity();
@@ -458,8 +497,9 @@ class SphSystem final : public System {
     const Particle* P = part_.data();
     double min_force = std::numeric_limits<double>::infinity();
     double min_courant = std::numeric_limits<double>::infinity();
-#pragma omp parallel for num_threads(nthreads) schedule(static) reduction(min : min_force, min_courant)
-    for (std::size_t k = 0; k < n; ++k) {
+#pragma omp parallel num_threads(nthreads) reduction(min : min_force, min_courant)
+    for (std::size_t part = omp_get_thread_num(); part + 1 < part_k_.size(); part += omp_get_num_threads())
+    for (std::size_t k = part_k_[part]; k < part_k_[part + 1]; ++k) {
       const std::size_t i = order[k];
       double a[D];
       for (int d = 0; d < D; ++d) a[d] = A[k].a[d];
@@ -492,6 +532,9 @@ class SphSystem final : public System {
   std::array<AlignedVector<double>, D> x_;
   AlignedVector<Accumulator> acc_;
   std::vector<NeighbourList> lists_;
+  std::size_t width_ = 1, slabs_ = 0;         // slabs of layers (plan())
+  std::vector<double> slab_cost_;             // pairs + particles per slab, last evaluation
+  std::vector<std::size_t> part_slab_, part_k_;  // per thread: slabs and particles owned
 };
 
 template <int D>

@@ -108,12 +108,19 @@ const TableSchema monaghan_schema{"[boundary.monaghan]",
                                       {.name = "r0", .type = Type::number, .lo = above(0.0)},
                                   }};
 
+// [boundary.morris]: how Morris wall particles enter the sums (boundaries.cpp, README).
+const TableSchema morris_schema{"[boundary.morris]",
+                                {
+                                    {.name = "mirror", .type = Type::boolean},
+                                }};
+
 // Per side (x_min ...) or per axis (x = both sides). Kinds: boundary_kinds below.
 const TableSchema boundary_schema{"[boundary]",
                                   {
                                       {.name = "inflow", .type = Type::table, .table = &inflow_schema},
                                       {.name = "outflow", .type = Type::table, .table = &outflow_schema},
                                       {.name = "monaghan", .type = Type::table, .table = &monaghan_schema},
+                                      {.name = "morris", .type = Type::table, .table = &morris_schema},
                                       {.name = "x_min", .type = Type::string},
                                       {.name = "x_max", .type = Type::string},
                                       {.name = "y_min", .type = Type::string},
@@ -905,6 +912,8 @@ void read_boundary(const Reader& r, const Scope& root, Scene& scene) {
   const Scope mon = r.table(s, "monaghan");
   r.number(mon, "D", scene.monaghan.D);
   r.number(mon, "r0", scene.monaghan.r0);
+  const Scope mor = r.table(s, "morris");
+  r.boolean(mor, "mirror", scene.morris_mirror);
 }
 
 void read_regions(const Reader& r, const Scope& root, Scene& scene) {

@@ -19,6 +19,35 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// Gas particles beyond the line of a monaghan or morris side (SPEC §2.1–2.2: there should be none).
+std::size_t beyond_walls(const Scene& scene, const System& sys, std::span<const double> y) {
+  const auto& l = sys.layout();
+  const int D = l.dimension;
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < l.n; ++i) {
+    if (!sys.is_gas(i)) continue;
+    bool out = false;
+    for (int a = 0; a < D; ++a) {
+      const double x = y[l.position() + i * D + a];
+      for (int side = 0; side < 2; ++side) {
+        const BoundaryKind k = scene.boundary[a][side];
+        if (k != BoundaryKind::monaghan && k != BoundaryKind::morris) continue;
+        out = out || (side == 0 ? x < scene.domain_min[a] : x > scene.domain_max[a]);
+      }
+    }
+    count += out;
+  }
+  return count;
+}
+
+bool has_walls(const Scene& scene) {
+  for (int a = 0; a < scene.dimension; ++a)
+    for (int side = 0; side < 2; ++side)
+      if (scene.boundary[a][side] == BoundaryKind::monaghan || scene.boundary[a][side] == BoundaryKind::morris)
+        return true;
+  return false;
+}
+
 Totals totals(const System& sys, std::span<const double> y) {
   const auto& l = sys.layout();
   const auto& m = sys.particles().mass;
@@ -228,6 +257,7 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
          << ", step " << step0 << "\n";
 
   summary.initial = totals(*system, integrator->state());
+  summary.has_walls = has_walls(scene);
   if (scene.output.initial_snapshot) write_snapshot(out, *system, integrator->state(), start.time, step0);
 
   auto last_progress = Clock::now();
@@ -245,6 +275,11 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
           if (auto y = system->update_particle_set(integrator->time(), integrator->state()))
             integrator->reinitialize(*y, integrator->time());
         const auto c = integrator->counters();
+        if (summary.has_walls) {
+          const std::size_t beyond = beyond_walls(scene, *system, integrator->state());
+          summary.beyond_walls_max = std::max(summary.beyond_walls_max, beyond);
+          summary.beyond_walls_particle_steps += static_cast<long>(beyond);
+        }
         const Totals tot = totals(*system, integrator->state());
         out.append_diagnostics({integrator->time(), integrator->last_step(), step0 + c.steps,
                                 evals0 + c.rhs_evaluations, tot.mass, tot.momentum, tot.energy});
@@ -290,7 +325,11 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
          << " steps, " << summary.counters.rhs_evaluations << " Rhs evaluations, " << std::setprecision(3)
          << summary.wall_seconds << " s wall; mass error "
          << std::abs(summary.final.mass - summary.initial.mass) / summary.initial.mass << ", momentum change " << dp
-         << ", energy drift " << (summary.final.energy - summary.initial.energy) / summary.initial.energy << "\n";
+         << ", energy drift " << (summary.final.energy - summary.initial.energy) / summary.initial.energy;
+    if (summary.has_walls)
+      *log << "; gas beyond a wall line: " << summary.beyond_walls_max << " at most at one step, "
+           << summary.beyond_walls_particle_steps << " particle-steps";
+    *log << "\n";
   }
   return summary;
 }

@@ -69,8 +69,8 @@ struct WallResult {
 
 // Runs cases/wall_KIND_1d.toml to t = 1.4, checking every step for gas beyond a wall line,
 // and measures the state between the reflected shock and the right wall.
-WallResult run_wall(const std::string& kind) {
-  const Scene scene = load_scene(testing::source_path("cases/wall_" + kind + "_1d.toml"));
+WallResult run_wall(const std::string& kind, const std::vector<std::string>& sets = {}) {
+  const Scene scene = load_scene(testing::source_path("cases/wall_" + kind + "_1d.toml"), sets);
   Run r = start(scene);
   WallResult w;
   for_each_gas(r, [&](auto, auto, auto, auto, auto, double m) { w.mass0 += m; });
@@ -125,13 +125,27 @@ BOOST_AUTO_TEST_CASE(monaghan_wall_holds_the_gas_and_reflects_the_shock) {
   BOOST_TEST(std::abs(w.u) < 0.05 * w.incident.u_star);  // at rest: 5% of the incident u*
 }
 
-// SPEC §2.2, Morris walls: the gas is held, in equilibrium with the wall from the start (the
-// wall-line layer carries the half cell it stands for), until the shock reaches the wall. What
-// does NOT hold yet (README "Boundaries"): the reflected shock compresses the gas 4.5-fold and
-// the fixed wall lattice, with the mass density of the initial gas, cannot hold it — particles
-// pass the wall line. This test pins what holds; the leak is reported by the message.
-BOOST_AUTO_TEST_CASE(morris_wall_holds_the_gas_until_the_shock_reflects) {
+// SPEC §2.2, Morris walls as sphark runs them by default ([boundary.morris] mirror = true): the
+// sums see each wall particle with the velocity (normal component reversed) and the mass
+// density of the gas at its mirror point. No gas particle ever beyond a wall line (every step),
+// mass exact, the exact reflected state within 5% (measured: ρ −0.4%, p −0.0%, |u| 0.6% of u*).
+BOOST_AUTO_TEST_CASE(morris_wall_holds_the_gas_and_reflects_the_shock) {
   const WallResult w = run_wall("morris");
+  BOOST_TEST(w.escaped_before_reflection + w.escaped_after == 0);
+  BOOST_TEST(w.mass == w.mass0);
+  BOOST_TEST_REQUIRE(w.n >= 5);
+  BOOST_TEST(std::abs(w.rho / w.reflected.rho_star_left - 1.0) < 0.05);
+  BOOST_TEST(std::abs(w.p / w.reflected.p_star - 1.0) < 0.05);
+  BOOST_TEST(std::abs(w.u) < 0.05 * w.incident.u_star);
+}
+
+// The same walls as SPEC §2.2 states them literally (mirror = false: u = 0 and the set-up mass
+// in the sums): the gas is held, in equilibrium with the wall from the start, until the shock
+// reaches the wall; then the reflected shock compresses the gas 4.5-fold and the wall lattice,
+// with the mass density of the initial gas, cannot hold it (README "Boundaries": measured
+// 3670 particle-steps beyond the wall, ρ** −8%, p** −16%). This test pins what holds.
+BOOST_AUTO_TEST_CASE(literal_morris_wall_holds_the_gas_until_the_shock_reflects) {
+  const WallResult w = run_wall("morris", {"boundary.morris.mirror=false"});
   BOOST_TEST(w.escaped_before_reflection == 0);
   BOOST_TEST(w.mass == w.mass0);
 }

@@ -116,6 +116,13 @@ class System : public OdeSystem {
   virtual void set_threads(int threads) = 0;
   int threads() const override = 0;
 
+  // New masses for the particles (same count): for a boundary whose particles' masses follow
+  // the state (mirrored Morris walls); the next evaluation uses them.
+  void set_masses(std::span<const double> m) {
+    if (m.size() != particles_.mass.size()) throw std::invalid_argument("set_masses: wrong number of masses");
+    std::copy(m.begin(), m.end(), particles_.mass.begin());
+  }
+
   const StateLayout& layout() const { return layout_; }
   const PhysicsParameters& parameters() const { return params_; }
   const ParticleConstants& particles() const { return particles_; }

@@ -55,6 +55,11 @@ struct RunSummary {
   long start_step = 0;         // 0, or the step of the restart snapshot
   bool failed = false;
   std::string error;           // time, step, particle and reason when failed
+  // Scenes with walls (monaghan or morris sides): gas particles beyond a wall line, checked
+  // after every step — the largest count at one step, and the sum over all steps.
+  bool has_walls = false;
+  std::size_t beyond_walls_max = 0;
+  long beyond_walls_particle_steps = 0;
 };
 
 // Runs the scene. Returns normally also when the integration fails (summary.failed, with the

@@ -130,6 +130,10 @@ struct Scene {
   GasState inflow;              // [boundary.inflow]: state of inflow sides
   bool outflow_buffer = false;  // [boundary.outflow] buffer = true: buffered outflow
   MonaghanWall monaghan;        // [boundary.monaghan]
+  // [boundary.morris] mirror: the sums see each Morris particle with the velocity and mass
+  // of the gas at its mirror point (true, default), or as SPEC §2.2 states it literally —
+  // u = 0 and its set-up mass (false: leaks once the reflected shock compresses the gas).
+  bool morris_mirror = true;
 
   std::size_t particle_count = 0;  // requested total of gas particles
   double h_factor = 1.3;           // h = h_factor × lattice spacing

@@ -66,7 +66,12 @@ class BoundarySystem final : public System {
         const double out = side == 0 ? -1.0 : 1.0;  // outward normal along a
         if (k == BoundaryKind::monaghan || k == BoundaryKind::morris) {
           const Region& adj = region_at_side(scene, a, side);
-          const int nl = k == BoundaryKind::morris ? layers_ + 1 : 1;
+          // Mirrored Morris layers are Δx/2 apart normal to the wall (measured: with Δx a
+          // compressed 2D gas creeps between them), literal ones Δx; enough to fill 2h.
+          const bool mirror = k == BoundaryKind::morris && scene.morris_mirror;
+          const double ws = mirror ? 0.5 * dx_ : dx_;
+          const int nl =
+              k == BoundaryKind::morris ? static_cast<int>(std::ceil(CubicSpline<1>::support * params_.h / ws - 1e-9)) + 1 : 1;
           const auto kind = k == BoundaryKind::morris ? ParticleKind::morris : ParticleKind::monaghan;
           for (int l = 0; l < nl; ++l) {
             const std::size_t first = walls.size();
@@ -75,12 +80,19 @@ class BoundarySystem final : public System {
             // force-free holes, and 2D gas leaks through). Their mass is ρ times their share of
             // the wall's lattice volume, so the wall's mass density is the adjacent gas's.
             const double along = kind == ParticleKind::monaghan ? 0.5 * wall_r0_ : dx_;
-            add_layer(walls, a, plane + out * l * dx_, dx_, along, adj.state.density, adj.state, kind, true);
-            // The layer on the wall line stands for the half cell beyond the gas lattice (whose
-            // last particles are Δx/2 inside): half the mass, so the kernel sums see the wall's
-            // matter where it is and the start is in equilibrium.
+            add_layer(walls, a, plane + out * l * ws, ws, along, adj.state.density, adj.state, kind, true);
+            // The layer on the wall line stands for part of its cell only. Literal walls: half
+            // (the half cell beyond the gas lattice, whose last particles are Δx/2 inside): the
+            // start is in equilibrium. Mirrored walls: 3/4 of its cell's volume, a measured
+            // choice — with 1/2 a 2D gas particle sitting on a wall-line particle (where
+            // ∇W → 0) creeps up to 3e-4 past the wall line after t ≈ 3; with the full cell
+            // none does but ρ** is +0.9% instead of +0.5%; 3/4 costs a ρ dip of ~6% next to
+            // the wall at the start.
             if (l == 0 && kind == ParticleKind::morris)
-              for (std::size_t w = first; w < walls.size(); ++w) walls[w].m *= 0.5;
+              for (std::size_t w = first; w < walls.size(); ++w) walls[w].m *= mirror ? 0.75 : 0.5;
+            if (mirror)
+              for (std::size_t w = first; w < walls.size(); ++w)
+                morris_.push_back(MorrisWall{w, a, plane, out, l * ws, walls[w].m / walls[w].rho});
           }
           if (k == BoundaryKind::monaghan) {
             MonaghanSide ms{a, side, plane, {}};
@@ -130,6 +142,15 @@ class BoundarySystem final : public System {
   bool has_particle_actions() const override { return flow_; }
 
   int evaluate(double t, const double* y, double* ydot) override {
+    if (!morris_.empty()) {
+      // Morris particles as the pair sums see them (the state keeps u = 0, and their ρ and E
+      // evolve by (7)-(8)): mirrored velocity and mass from the gas at the mirror point.
+      scratch_.assign(y, y + layout_.size());
+      masses_ = particles_.mass;
+      mirror_morris(scratch_.data());
+      inner_->set_masses(masses_);  // the wall masses of this state
+      y = scratch_.data();
+    }
     const int flag = inner_->evaluate(t, y, ydot);
     if (flag != 0) {
       failure_ = inner_->failure();
@@ -226,6 +247,104 @@ class BoundarySystem final : public System {
   }
 
  private:
+  // A Morris particle: its index in the state, its wall (axis, plane, outward normal along
+  // the axis), its depth beyond the wall line and the lattice volume it stands for.
+  struct MorrisWall {
+    std::size_t index;
+    int axis;
+    double plane, out, depth, volume;
+  };
+
+  // Deviation from SPEC §2.2, after Morris et al. (1997), who give the wall particles an
+  // extrapolated velocity used only in the sums. For each Morris particle at depth d beyond
+  // the wall line, the gas at its mirror point (d inside; Shepard interpolant of the gas
+  // within 2h) gives (a) the velocity the sums see: the mirror point's, with the normal
+  // component reversed (odd extension of u_n, zero on the wall line; tangential kept, free
+  // slip); (b) its mass m = ρ_mirror V, V its lattice volume. With the initial masses the wall
+  // lattice keeps the initial gas's mass density, so once the gas is compressed 4.5-fold the
+  // pressure sum from the wall side is ~4× too weak and the gas leaks through; with the
+  // mirrored mass the wall side of the sum has the gas's own mass density. The particles
+  // still never move, the state keeps u = 0, and their ρ and E evolve by (7)-(8) (with the
+  // mirrored velocities inside the sums) and give p, c and ρ̄ of the pairs. A particle whose
+  // mirror point has no gas within 2h keeps u = 0 and its last mass.
+  void mirror_morris(double* y) {
+    const int D = dim_;
+    const double h = params_.h, support = CubicSpline<1>::support * h;
+    const double* pos = y + layout_.position();
+    double* vel = y + layout_.velocity();
+    const double* rho = y + layout_.density();
+    double max_depth = 0.0;
+    for (const auto& w : morris_) max_depth = std::max(max_depth, w.depth);
+    for (int a = 0; a < D; ++a)
+      for (int side = 0; side < 2; ++side) {
+        if (scene_.boundary[a][side] != BoundaryKind::morris) continue;
+        const double plane = side == 0 ? scene_.domain_min[a] : scene_.domain_max[a];
+        // The gas that can be within 2h of a mirror point of this wall, sorted along the
+        // first tangential axis b: each mirror point scans only the window |Δx_b| < 2h.
+        const int b = D > 1 ? (a == 0 ? 1 : 0) : -1;
+        near_.clear();
+        for (std::size_t i = n_walls_; i < layout_.n; ++i)
+          if (kinds_[i] == ParticleKind::gas && std::abs(pos[i * D + a] - plane) < max_depth + support)
+            near_.push_back(i);
+        if (b >= 0)
+          std::sort(near_.begin(), near_.end(), [&](std::size_t i, std::size_t j) { return pos[i * D + b] < pos[j * D + b]; });
+        const double Lb = b >= 0 && params_.periodic[b] ? scene_.domain_max[b] - scene_.domain_min[b] : 0.0;
+        for (const auto& w : morris_) {
+          if (w.axis != a || w.plane != plane) continue;
+          double xm[3] = {0, 0, 0};  // the mirror point
+          for (int d = 0; d < D; ++d) xm[d] = pos[w.index * D + d];
+          xm[a] = plane - w.out * w.depth;
+          double num_u[3] = {0, 0, 0}, num_rho = 0.0, den = 0.0;
+          // Gas particles near_[k0, k1) seen with their coordinate b shifted by `shift`.
+          auto add = [&](std::size_t k0, std::size_t k1, double shift) {
+            for (std::size_t k = k0; k < k1; ++k) {
+              const std::size_t i = near_[k];
+              double r2 = 0.0;
+              for (int d = 0; d < D; ++d) {
+                double dd = pos[i * D + d] + (d == b ? shift : 0.0) - xm[d];
+                if (d != a && d != b && params_.periodic[d]) {
+                  const double L = scene_.domain_max[d] - scene_.domain_min[d];
+                  dd -= L * std::round(dd / L);
+                }
+                r2 += dd * dd;
+              }
+              if (r2 >= support * support) continue;
+              const double q = std::sqrt(r2) / h;  // (6), unnormalised: Shepard divides it out
+              const double f = q < 1.0 ? 1.0 - 1.5 * q * q + 0.75 * q * q * q : 0.25 * (2.0 - q) * (2.0 - q) * (2.0 - q);
+              const double wgt = particles_.mass[i] / rho[i] * f;
+              den += wgt;
+              num_rho += wgt * rho[i];
+              for (int d = 0; d < D; ++d) num_u[d] += wgt * vel[i * D + d];
+            }
+          };
+          if (b < 0) {
+            add(0, near_.size(), 0.0);
+          } else {
+            auto window = [&](double shift) {  // gas with x_b + shift within 2h of the point
+              auto key = [&](double v) {
+                return std::size_t(std::lower_bound(near_.begin(), near_.end(), v,
+                                                    [&](std::size_t i, double x) { return pos[i * D + b] < x; }) -
+                                   near_.begin());
+              };
+              add(key(xm[b] - shift - support), key(xm[b] - shift + support), shift);
+            };
+            window(0.0);
+            if (Lb > 0.0) {  // across the periodic seam of axis b
+              window(Lb);
+              window(-Lb);
+            }
+          }
+          if (den <= 0.0) continue;
+          masses_[w.index] = num_rho / den * w.volume;
+          for (int d = 0; d < D; ++d) {
+            const double u = num_u[d] / den;
+            vel[w.index * D + d] = d == a ? (w.depth > 0.0 ? -u : 0.0) : u;
+          }
+        }
+      }
+  }
+
+
   struct MonaghanSide {
     int axis, side;
     double plane;
@@ -393,6 +512,10 @@ class BoundarySystem final : public System {
   std::array<double, 2> inflow_dx_{0.0, 0.0};
   double wall_D_ = 0.0, wall_r0_ = 0.0;
   std::vector<MonaghanSide> monaghan_;
+  std::vector<MorrisWall> morris_;
+  std::vector<double> scratch_;     // the state as the sums see it (Morris particles mirrored)
+  std::vector<std::size_t> near_;
+  std::vector<double> masses_;      // the masses as the sums see them
   std::size_t n_walls_ = 0;  // wall particles come first and never change
   bool flow_ = false;
   std::vector<ParticleKind> kinds_;

@@ -125,7 +125,7 @@ RhsResult run_rhs(const RhsCase& c) {
   r.median_seconds = times[times.size() / 2];
   r.ns_per_particle = 1e9 * r.median_seconds / double(n);
   r.pairs_per_second = double(pairs) / r.median_seconds;
-  const auto& prof = sys->profile();
+  const auto prof = sys->profile();
   r.build_fraction = prof.build_seconds / prof.total_seconds;
   r.pair_fraction = prof.pair_seconds / prof.total_seconds;
   const std::size_t peak = peak_rss_bytes();

@@ -278,7 +278,7 @@ class SphSystem final : public System {
   // [part_k_[t], part_k_[t + 1]) in cell order, in the gather, the pair loop and the scatter:
   // a particle's record and sums stay in one core's cache (with the pair loop's slabs handed
   // out dynamically and the gather split evenly, 2 threads gained 1.5x where the bench's
-  // lattice gained 1.9x). The split balances the previous evaluation's pair count per slab
+  // lattice gained 1.9x). The split balances the previous evaluation's time per slab
   // (the particle count at first or when the grid changed). It decides only which thread
   // does a slab, never the order of any sum: results do not depend on it.
   void plan(int nthreads) {
@@ -356,7 +356,7 @@ class SphSystem final : public System {
         for (std::size_t slab = part_slab_[part]; slab < part_slab_[part + 1]; ++slab) {
           const bool alone = third && slab == slabs - 1;  // next to slab 0 across the seam
           if (phase == 2 ? !alone : (alone || slab % 2 != static_cast<std::size_t>(phase))) continue;
-          std::size_t slab_pairs = 0;
+          const auto slab_t0 = Clock::now();
           const std::size_t c_end = std::min(layers, (slab + 1) * width) * per_layer;
           for (std::size_t c = slab * width * per_layer; c < c_end; ++c) {
             const std::uint32_t kb = cells_.cell_begin(c), ke = cells_.cell_end(c);
@@ -470,11 +470,11 @@ class SphSystem final : public System {
               ak.drho += drho;
               ak.de += de;
               ak.mu_max = mu_max > ak.mu_max ? mu_max : ak.mu_max;
-              slab_pairs += m;
             }
           }
-          // Cost of the slab for the next evaluation's split (only this thread writes it).
-          slab_cost_[slab] = double(slab_pairs + (cells_.cell_begin(c_end) - cells_.cell_begin(slab * width * per_layer)));
+          // Cost of the slab for the next evaluation's split: its time (only this thread writes
+          // it). A count of pairs and particles left thread 0 10% busier in shock_tube_2d.
+          slab_cost_[slab] = std::chrono::duration<double>(Clock::now() - slab_t0).count();
         }
       }
     }
@@ -533,7 +533,7 @@ class SphSystem final : public System {
   AlignedVector<Accumulator> acc_;
   std::vector<NeighbourList> lists_;
   std::size_t width_ = 1, slabs_ = 0;         // slabs of layers (plan())
-  std::vector<double> slab_cost_;             // pairs + particles per slab, last evaluation
+  std::vector<double> slab_cost_;             // seconds per slab, last evaluation (or particles)
   std::vector<std::size_t> part_slab_, part_k_;  // per thread: slabs and particles owned
 };
 

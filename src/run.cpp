@@ -24,8 +24,9 @@ std::size_t beyond_walls(const Scene& scene, const System& sys, std::span<const 
   const auto& l = sys.layout();
   const int D = l.dimension;
   std::size_t count = 0;
+  const std::vector<ParticleKind>* kinds = sys.kinds();
   for (std::size_t i = 0; i < l.n; ++i) {
-    if (!sys.is_gas(i)) continue;
+    if (kinds && (*kinds)[i] != ParticleKind::gas) continue;
     bool out = false;
     for (int a = 0; a < D; ++a) {
       const double x = y[l.position() + i * D + a];
@@ -53,8 +54,9 @@ Totals totals(const System& sys, std::span<const double> y) {
   const auto& m = sys.particles().mass;
   const int D = l.dimension;
   Totals t;
+  const std::vector<ParticleKind>* kinds = sys.kinds();  // once: is_gas() asks per particle
   for (std::size_t i = 0; i < l.n; ++i) {
-    if (!sys.is_gas(i)) continue;  // wall, inflow and buffer particles are not gas
+    if (kinds && (*kinds)[i] != ParticleKind::gas) continue;  // wall, inflow and buffer particles are not gas
     double u2 = 0.0;
     for (int d = 0; d < D; ++d) {
       const double u = y[l.velocity() + i * D + d];
@@ -330,6 +332,12 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
       *log << "; gas beyond a wall line: " << summary.beyond_walls_max << " at most at one step, "
            << summary.beyond_walls_particle_steps << " particle-steps";
     *log << "\n";
+    if (opt.verbosity == Verbosity::verbose) {
+      const auto& p = system->profile();
+      *log << "sphark: time: Rhs " << p.total_seconds << " s (neighbour build and gather " << p.build_seconds
+           << " s, pair loop " << p.pair_seconds << " s), the rest " << summary.wall_seconds - p.total_seconds
+           << " s (integrator, output, set-up)\n";
+    }
   }
   return summary;
 }

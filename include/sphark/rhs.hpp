@@ -134,8 +134,8 @@ class System : public OdeSystem {
   struct Profile {
     double build_seconds = 0.0, pair_seconds = 0.0, total_seconds = 0.0;
   };
-  const Profile& profile() const { return profile_; }
-  void reset_profile() { profile_ = {}; }
+  virtual Profile profile() const { return profile_; }
+  virtual void reset_profile() { profile_ = {}; }
 
   // The reason of the most recent refused state, cleared by a successful evaluation.
   const std::optional<RhsFailure>& failure() const { return failure_; }

@@ -137,6 +137,18 @@ class BoundarySystem final : public System {
     inner_->set_threads(threads);
   }
   int threads() const override { return threads_; }
+  // The pair system's time (this decorator's own per-particle work is outside it).
+  Profile profile() const override {
+    Profile p = inner_->profile();
+    p.build_seconds += profile_.build_seconds;
+    p.pair_seconds += profile_.pair_seconds;
+    p.total_seconds += profile_.total_seconds;
+    return p;
+  }
+  void reset_profile() override {
+    profile_ = {};
+    inner_->reset_profile();
+  }
 
   const std::vector<ParticleKind>* kinds() const override { return &kinds_; }
   bool has_particle_actions() const override { return flow_; }
@@ -501,6 +513,12 @@ class BoundarySystem final : public System {
       kinds_[i] = ps[i].kind;
     }
     layout_.n = ps.size();
+    if (inner_) {  // the time of the system it replaces is kept
+      const Profile p = inner_->profile();
+      profile_.build_seconds += p.build_seconds;
+      profile_.pair_seconds += p.pair_seconds;
+      profile_.total_seconds += p.total_seconds;
+    }
     inner_ = make_system(params_, particles_);
     inner_->set_threads(threads_);
   }

@@ -33,6 +33,9 @@
 #include <cstdint>
 #include <new>
 #include <stdexcept>
+
+#include "sphark/kernel.hpp"  // before the target pragma: shared inline code stays baseline
+#include "sphark/neighbours.hpp"
 #if defined(SPHARK_KERNEL_AVX2)
 #include <immintrin.h>
 #if defined(__clang__)
@@ -43,8 +46,6 @@
 #endif
 #endif
 
-#include "sphark/kernel.hpp"
-#include "sphark/neighbours.hpp"
 
 namespace sphark::SPHARK_KERNEL_ISA {
 namespace {

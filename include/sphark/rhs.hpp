@@ -116,6 +116,14 @@ class System : public OdeSystem {
   virtual void set_threads(int threads) = 0;
   int threads() const override = 0;
 
+  // A new particle set (count, masses, ids) for the same physics: what inflow, outflow and
+  // re-entry do between steps. The scratch is kept and grows as needed (no new system).
+  virtual void set_particles(ParticleConstants c) {
+    if (c.mass.size() != c.id.size()) throw std::invalid_argument("set_particles: mass and id arrays differ in length");
+    particles_ = std::move(c);
+    layout_.n = particles_.mass.size();
+  }
+
   // New masses for the particles (same count): for a boundary whose particles' masses follow
   // the state (mirrored Morris walls); the next evaluation uses them.
   void set_masses(std::span<const double> m) {

@@ -513,11 +513,9 @@ class BoundarySystem final : public System {
       kinds_[i] = ps[i].kind;
     }
     layout_.n = ps.size();
-    if (inner_) {  // the time of the system it replaces is kept
-      const Profile p = inner_->profile();
-      profile_.build_seconds += p.build_seconds;
-      profile_.pair_seconds += p.pair_seconds;
-      profile_.total_seconds += p.total_seconds;
+    if (inner_) {  // the same pair system with the new set: its scratch is reused
+      inner_->set_particles(particles_);
+      return;
     }
     inner_ = make_system(params_, particles_);
     inner_->set_threads(threads_);

@@ -137,6 +137,10 @@ class BoundarySystem final : public System {
     inner_->set_threads(threads);
   }
   int threads() const override { return threads_; }
+  // The particle set of a boundary system changes only through its own actions.
+  void set_particles(ParticleConstants) override {
+    throw std::logic_error("set_particles: a boundary system's particles change only by update_particle_set");
+  }
   // The pair system's time (this decorator's own per-particle work is outside it).
   Profile profile() const override {
     Profile p = inner_->profile();

@@ -111,12 +111,10 @@ WallResult run_wall(const std::string& kind, const std::vector<std::string>& set
   return w;
 }
 
-// SPEC §2.1 and the paper's wall experiment with Monaghan walls: no gas particle ever beyond a
-// wall line (checked after every step), mass exact, and after the shock reflects from the right
-// wall the gas between the wall and the reflected shock is at rest in the exact reflected state
-// within 5% (measured: ρ +1.0%, p +2.0%, |u| < 0.3% of u*).
-BOOST_AUTO_TEST_CASE(monaghan_wall_holds_the_gas_and_reflects_the_shock) {
-  const WallResult w = run_wall("monaghan");
+// What a wall must show (issue 3): no gas particle ever beyond a wall line (every step), mass
+// exact, and the gas between the wall and the reflected shock at rest in the exact reflected
+// state within 5% (a few h from the shock and the wall; the measured errors are ≤ 2.1%).
+void check_holds_and_reflects(const WallResult& w) {
   BOOST_TEST(w.escaped_before_reflection + w.escaped_after == 0);
   BOOST_TEST(w.mass == w.mass0);
   BOOST_TEST_REQUIRE(w.n >= 5);
@@ -125,18 +123,20 @@ BOOST_AUTO_TEST_CASE(monaghan_wall_holds_the_gas_and_reflects_the_shock) {
   BOOST_TEST(std::abs(w.u) < 0.05 * w.incident.u_star);  // at rest: 5% of the incident u*
 }
 
+// SPEC §2.1 and the paper's wall experiment with Monaghan walls: no gas particle ever beyond a
+// wall line (checked after every step), mass exact, and after the shock reflects from the right
+// wall the gas between the wall and the reflected shock is at rest in the exact reflected state
+// within 5% (measured: ρ +1.0%, p +2.0%, |u| < 0.3% of u*).
+BOOST_AUTO_TEST_CASE(monaghan_wall_holds_the_gas_and_reflects_the_shock) {
+  check_holds_and_reflects(run_wall("monaghan"));
+}
+
 // SPEC §2.2, Morris walls as sphark runs them by default ([boundary.morris] mirror = true): the
 // sums see each wall particle with the velocity (normal component reversed) and the mass
 // density of the gas at its mirror point. No gas particle ever beyond a wall line (every step),
 // mass exact, the exact reflected state within 5% (measured: ρ −0.4%, p −0.0%, |u| 0.6% of u*).
 BOOST_AUTO_TEST_CASE(morris_wall_holds_the_gas_and_reflects_the_shock) {
-  const WallResult w = run_wall("morris");
-  BOOST_TEST(w.escaped_before_reflection + w.escaped_after == 0);
-  BOOST_TEST(w.mass == w.mass0);
-  BOOST_TEST_REQUIRE(w.n >= 5);
-  BOOST_TEST(std::abs(w.rho / w.reflected.rho_star_left - 1.0) < 0.05);
-  BOOST_TEST(std::abs(w.p / w.reflected.p_star - 1.0) < 0.05);
-  BOOST_TEST(std::abs(w.u) < 0.05 * w.incident.u_star);
+  check_holds_and_reflects(run_wall("morris"));
 }
 
 // The same walls as SPEC §2.2 states them literally (mirror = false: u = 0 and the set-up mass

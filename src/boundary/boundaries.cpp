@@ -141,18 +141,10 @@ class BoundarySystem final : public System {
   void set_particles(ParticleConstants) override {
     throw std::logic_error("set_particles: a boundary system's particles change only by update_particle_set");
   }
-  // The pair system's time (this decorator's own per-particle work is outside it).
-  Profile profile() const override {
-    Profile p = inner_->profile();
-    p.build_seconds += profile_.build_seconds;
-    p.pair_seconds += profile_.pair_seconds;
-    p.total_seconds += profile_.total_seconds;
-    return p;
-  }
-  void reset_profile() override {
-    profile_ = {};
-    inner_->reset_profile();
-  }
+  // The pair system's time (this decorator's own per-particle work is outside it); the pair
+  // system lives as long as this one (set_particles on particle-set changes).
+  Profile profile() const override { return inner_->profile(); }
+  void reset_profile() override { inner_->reset_profile(); }
 
   const std::vector<ParticleKind>* kinds() const override { return &kinds_; }
   bool has_particle_actions() const override { return flow_; }
@@ -325,8 +317,8 @@ class BoundarySystem final : public System {
                 r2 += dd * dd;
               }
               if (r2 >= support * support) continue;
-              const double q = std::sqrt(r2) / h;  // (6), unnormalised: Shepard divides it out
-              const double f = q < 1.0 ? 1.0 - 1.5 * q * q + 0.75 * q * q * q : 0.25 * (2.0 - q) * (2.0 - q) * (2.0 - q);
+              // The shape of (6) without its norm: the Shepard interpolant divides it out.
+              const double f = CubicSpline<1>::shape(std::sqrt(r2) / h);
               const double wgt = particles_.mass[i] / rho[i] * f;
               den += wgt;
               num_rho += wgt * rho[i];

@@ -38,14 +38,22 @@ target_link_libraries(sphark
   PRIVATE tomlplusplus::tomlplusplus HDF5::HDF5)  # targets: exported by name (cmake/install.cmake)
 target_include_directories(sphark PRIVATE ${HDF5_C_INCLUDE_DIRS})
 set_target_properties(sphark PROPERTIES POSITION_INDEPENDENT_CODE ON)
-# The Rhs pair loop (issue 6): std::sqrt without its errno path (it blocks vectorisation).
-# rhs_avx2.cpp is the same code for AVX2 + FMA (a target pragma inside, not -mavx2: see
-# src/rhs_impl.hpp), chosen at run time only on a CPU that has them (__builtin_cpu_supports):
-# the build stays portable, no -march=native.
+# The pair loops (src/hydro/pair_loop_*.cpp, one file per kernel and instruction set): std::sqrt
+# without its errno path (it blocks vectorisation). The *_avx2.cpp files are the same code for
+# AVX2 + FMA (a target pragma inside, not -mavx2: see src/hydro/pair_traversal.hpp), chosen at
+# run time only on a CPU that has them (__builtin_cpu_supports): the build stays portable, no
+# -march=native.
+file(GLOB SPHARK_PAIR_LOOP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/hydro/pair_loop_*.cpp)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-  set_source_files_properties(${PROJECT_SOURCE_DIR}/src/rhs.cpp ${PROJECT_SOURCE_DIR}/src/rhs_avx2.cpp
-                              PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
+  set_source_files_properties(${SPHARK_PAIR_LOOP_SOURCES} PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
 endif()
+
+# ---- benchmarks (linked by the command and the tests; not installed) -------------------
+file(GLOB SPHARK_BENCH_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*.cpp)
+add_library(sphark_bench STATIC ${SPHARK_BENCH_SOURCES})
+target_include_directories(sphark_bench PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_options(sphark_bench PRIVATE ${SPHARK_WARNINGS})
+target_link_libraries(sphark_bench PUBLIC sphark)
 
 # ---- command ------------------------------------------------------------------
 file(GLOB SPHARK_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.cpp)
@@ -53,7 +61,7 @@ add_executable(sphark_cli ${SPHARK_CLI_SOURCES})
 set_target_properties(sphark_cli PROPERTIES OUTPUT_NAME sphark)
 target_compile_options(sphark_cli PRIVATE ${SPHARK_WARNINGS})
 target_compile_definitions(sphark_cli PRIVATE SPHARK_VERSION="${PROJECT_VERSION}")
-target_link_libraries(sphark_cli PRIVATE sphark CLI11::CLI11)
+target_link_libraries(sphark_cli PRIVATE sphark sphark_bench CLI11::CLI11)
 
 # ---- tests ----------------------------------------------------------------------
 if(SPHARK_BUILD_TESTS)
@@ -65,7 +73,7 @@ if(SPHARK_BUILD_TESTS)
   target_compile_definitions(sphark_tests PRIVATE
     SPHARK_SOURCE_DIR="${PROJECT_SOURCE_DIR}" BOOST_TEST_DYN_LINK)
   target_include_directories(sphark_tests PRIVATE ${HDF5_C_INCLUDE_DIRS})
-  target_link_libraries(sphark_tests PRIVATE sphark Boost::unit_test_framework ${HDF5_C_LIBRARIES})
+  target_link_libraries(sphark_tests PRIVATE sphark sphark_bench Boost::unit_test_framework ${HDF5_C_LIBRARIES})
   # One CTest test per test file: tests/test_NAME.cpp holds BOOST_AUTO_TEST_SUITE(NAME).
   foreach(src IN LISTS SPHARK_TEST_SOURCES)
     get_filename_component(stem ${src} NAME_WE)

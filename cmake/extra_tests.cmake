@@ -28,11 +28,10 @@ add_test(NAME paraview_open_output
                  ${PROJECT_BINARY_DIR}/paraview)
 set_tests_properties(paraview_open_output PROPERTIES FIXTURES_REQUIRED paraview LABELS "paraview" TIMEOUT 300)
 
-# The AVX2 Rhs object exports no AVX2 copy of shared code (tests/build/isa_symbols.sh): a CPU
-# without AVX2 must be able to run the baseline Rhs whatever copies the linker kept.
+# The AVX2 pair-loop objects export no AVX2 copy of shared code (tests/build/isa_symbols.sh): a
+# CPU without AVX2 must be able to run the baseline Rhs whatever copies the linker kept.
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
   add_test(NAME build_isa_symbols
-           COMMAND ${PROJECT_SOURCE_DIR}/tests/build/isa_symbols.sh
-                   ${PROJECT_BINARY_DIR}/CMakeFiles/sphark.dir/src/rhs_avx2.cpp.o)
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/build/isa_symbols.sh ${PROJECT_BINARY_DIR}/CMakeFiles/sphark.dir/src/hydro)
   set_tests_properties(build_isa_symbols PROPERTIES LABELS "build" TIMEOUT 60)
 endif()

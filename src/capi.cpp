@@ -9,19 +9,18 @@
 #include <string>
 #include <vector>
 
-#include "sphark/boundary/boundaries.hpp"
 #include "sphark/config.hpp"
 #include "sphark/io/hdf5_output.hpp"
 #include "sphark/rhs.hpp"
 #include "sphark/run.hpp"
-#include "sphark/setup.hpp"
+#include "sphark/simulation.hpp"
 #include "sphark/timestep.hpp"
 
+// The C handle: the scene's simulation (set-up, system, the case's integrator); the held state
+// is the simulation's.
 struct sphark_system {
   sphark::Scene scene;
-  std::unique_ptr<sphark::System> system;
-  std::vector<double> state;
-  double time = 0.0;
+  std::unique_ptr<sphark::Simulation> sim;
   std::optional<sphark::io::SnapshotWriter> output;
   std::string failure;  // storage for sphark_rhs_failure
 };
@@ -72,13 +71,7 @@ sphark_system* sphark_create(const char* case_path, const char* const* overrides
       if (overrides && overrides[i]) sets.emplace_back(overrides[i]);
     auto sys = std::make_unique<sphark_system>();
     sys->scene = sphark::load_scene(case_path, sets);
-    sphark::InitialConditions ic = sphark::make_initial_conditions(sys->scene);
-    try {
-      sys->system = sphark::make_scene_system(sys->scene, ic);  // as run(): walls, inflow, ...
-    } catch (const std::invalid_argument& e) {
-      throw sphark::CaseError(sys->scene.name + ": " + e.what());
-    }
-    sys->state = std::move(ic.state);
+    sys->sim = std::make_unique<sphark::Simulation>(sys->scene);  // as `sphark run`: walls, inflow, ...
     s = std::move(sys);
     return int{SPHARK_OK};
   });
@@ -101,6 +94,7 @@ const char* sphark_last_error(void) { return last_error.c_str(); }
 const char* sphark_status_string(int status) {
   switch (status) {
     case SPHARK_OK: return "ok";
+    case SPHARK_ERR_RUN: return "integration stopped";
     case SPHARK_ERR_CASE: return "bad case file";
     case SPHARK_ERR_IO: return "output error";
     case SPHARK_ERR_ARGUMENT: return "bad argument";
@@ -110,22 +104,22 @@ const char* sphark_status_string(int status) {
 }
 
 int sphark_dimension(const sphark_system* s) { return check_system(s) ? s->scene.dimension : 0; }
-size_t sphark_particle_count(const sphark_system* s) { return check_system(s) ? s->system->particle_count() : 0; }
-size_t sphark_state_size(const sphark_system* s) { return check_system(s) ? s->system->state_size() : 0; }
+size_t sphark_particle_count(const sphark_system* s) { return check_system(s) ? s->sim->system().particle_count() : 0; }
+size_t sphark_state_size(const sphark_system* s) { return check_system(s) ? s->sim->system().state_size() : 0; }
 double sphark_gamma(const sphark_system* s) { return check_system(s) ? s->scene.gamma : 0.0; }
-double sphark_smoothing_length(const sphark_system* s) { return check_system(s) ? s->system->h() : 0.0; }
+double sphark_smoothing_length(const sphark_system* s) { return check_system(s) ? s->sim->system().h() : 0.0; }
 
 sphark_rhs_fn sphark_rhs_function(void) { return &sphark::rhs; }
 
 void* sphark_rhs_user_data(sphark_system* s) {
-  // sphark::rhs expects an OdeSystem*: convert explicitly (System derives from it).
-  return check_system(s) ? static_cast<sphark::OdeSystem*>(s->system.get()) : nullptr;
+  // sphark::rhs expects an OdeSystem*: convert explicitly (SphSystem derives from it).
+  return check_system(s) ? static_cast<sphark::OdeSystem*>(&s->sim->system()) : nullptr;
 }
 
 const char* sphark_rhs_failure(const sphark_system* s) {
   if (!check_system(s)) return "";
   auto* self = const_cast<sphark_system*>(s);
-  const auto& f = s->system->failure();
+  const auto& f = s->sim->system().failure();
   self->failure = f ? "particle id " + std::to_string(f->particle_id) + ": " + f->reason + " at t = " +
                           std::to_string(f->time)
                     : std::string();
@@ -134,28 +128,47 @@ const char* sphark_rhs_failure(const sphark_system* s) {
 
 int sphark_get_state(const sphark_system* s, double* y, size_t n) {
   if (!check_system(s)) return SPHARK_ERR_ARGUMENT;
-  if (!y || n != s->state.size())
-    return fail(SPHARK_ERR_ARGUMENT, "sphark_get_state: array of " + std::to_string(n) + " values, the state has " +
-                                         std::to_string(s->state.size()));
-  std::copy(s->state.begin(), s->state.end(), y);
+  const auto state = s->sim->state();
+  if (!y || n != state.size())
+    return fail(SPHARK_ERR_ARGUMENT, "sphark_get_state: " + std::string(y ? "" : "NULL ") + "array of " +
+                                         std::to_string(n) + " values, the state has " + std::to_string(state.size()));
+  std::copy(state.begin(), state.end(), y);
   return SPHARK_OK;
 }
 
 int sphark_set_state(sphark_system* s, const double* y, size_t n, double t) {
   if (!check_system(s)) return SPHARK_ERR_ARGUMENT;
-  if (!y || n != s->state.size())
-    return fail(SPHARK_ERR_ARGUMENT, "sphark_set_state: array of " + std::to_string(n) + " values, the state has " +
-                                         std::to_string(s->state.size()));
-  std::copy(y, y + n, s->state.begin());
-  s->time = t;
-  return SPHARK_OK;
+  const std::size_t size = s->sim->state().size();
+  if (!y || n != size)
+    return fail(SPHARK_ERR_ARGUMENT, "sphark_set_state: " + std::string(y ? "" : "NULL ") + "array of " +
+                                         std::to_string(n) + " values, the state has " + std::to_string(size));
+  return guarded([&] {
+    s->sim->set_state(std::span<const double>(y, n), t);
+    return int{SPHARK_OK};
+  });
 }
 
-double sphark_time(const sphark_system* s) { return check_system(s) ? s->time : 0.0; }
-double sphark_courant(const sphark_system* s) { return check_system(s) ? s->scene.integrator.courant : 0.0; }
+double sphark_time(const sphark_system* s) { return check_system(s) ? s->sim->time() : 0.0; }
+long sphark_step_count(const sphark_system* s) { return check_system(s) ? s->sim->step() : 0; }
+double sphark_courant(const sphark_system* s) { return check_system(s) ? s->scene.integrator.courant_number : 0.0; }
 
 double sphark_cfl_step(const sphark_system* s) {
-  return check_system(s) ? sphark::cfl_step(s->system->last_limits(), s->scene.integrator.courant) : 0.0;
+  return check_system(s) ? sphark::cfl_step(s->sim->system().last_limits(), s->scene.integrator.courant_number) : 0.0;
+}
+
+int sphark_advance(sphark_system* s, double t_end) {
+  if (!check_system(s)) return SPHARK_ERR_ARGUMENT;
+  if (!(t_end >= s->sim->time()))
+    return fail(SPHARK_ERR_ARGUMENT, "sphark_advance: t_end = " + std::to_string(t_end) + " is before the current time " +
+                                         std::to_string(s->sim->time()));
+  return guarded([&] {
+    try {
+      s->sim->advance_to(t_end);
+    } catch (const sphark::IntegrationError& e) {
+      return fail(SPHARK_ERR_RUN, sphark::describe_failure(e, 0));
+    }
+    return int{SPHARK_OK};
+  });
 }
 
 double sphark_step_towards(const sphark_system* s, double t, double t_stop) {
@@ -185,7 +198,7 @@ int sphark_write_snapshot(sphark_system* s, long step) {
   if (!check_system(s)) return SPHARK_ERR_ARGUMENT;
   if (!s->output) return fail(SPHARK_ERR_ARGUMENT, "sphark_write_snapshot: no output open (sphark_open_output)");
   return guarded([&] {
-    sphark::write_state_snapshot(*s->output, *s->system, s->state, s->time, step);
+    sphark::write_state_snapshot(*s->output, s->sim->system(), s->sim->state(), s->sim->time(), step);
     return int{SPHARK_OK};
   });
 }

@@ -9,6 +9,8 @@
 //   5. the reader that turns the checked TOML tree into a Scene.
 #include "sphark/config.hpp"
 
+#include "sphark/boundary/registry.hpp"
+
 // Debian's libtomlplusplus is a compiled shared library (its CMake/pkg-config files add these
 // two definitions; repeat them here so that a plain compile line links too).
 #ifndef TOML_HEADER_ONLY
@@ -108,13 +110,13 @@ const TableSchema monaghan_schema{"[boundary.monaghan]",
                                       {.name = "r0", .type = Type::number, .lo = above(0.0)},
                                   }};
 
-// [boundary.morris]: how Morris wall particles enter the sums (boundaries.cpp, README).
+// [boundary.morris]: how Morris wall particles enter the sums (src/boundary/morris.cpp, docs/boundaries.md).
 const TableSchema morris_schema{"[boundary.morris]",
                                 {
                                     {.name = "mirror", .type = Type::boolean},
                                 }};
 
-// Per side (x_min ...) or per axis (x = both sides). Kinds: boundary_kinds below.
+// Per side (x_min ...) or per axis (x = both sides). Kinds: the registry (boundary/registry.hpp).
 const TableSchema boundary_schema{"[boundary]",
                                   {
                                       {.name = "inflow", .type = Type::table, .table = &inflow_schema},
@@ -215,10 +217,24 @@ const TableSchema disk_schema{"[disk]",
                                   {.name = "rho0", .type = Type::number, .required = true, .lo = above(0.0)},
                                   {.name = "scale", .type = Type::number, .required = true, .lo = above(0.0)},
                                   {.name = "radius", .type = Type::number, .required = true, .lo = above(0.0)},
-                                  {.name = "eos", .type = Type::string, .required = true},
+                                  {.name = "initial_pressure", .type = Type::string, .required = true},
+                                  {.name = "eos", .type = Type::string},  // renamed: a message says so
                                   {.name = "sound_speed", .type = Type::number, .lo = above(0.0)},
                                   {.name = "K", .type = Type::number, .lo = above(0.0)},
                               }};
+
+// [eos] (eos.hpp): the equation of state of the run.
+const TableSchema eos_schema{"[eos]",
+                             {
+                                 {.name = "kind", .type = Type::string},
+                                 {.name = "sound_speed", .type = Type::number, .lo = above(0.0)},
+                             }};
+
+// [sph]: the scheme's choices (kernels/kernels.hpp).
+const TableSchema sph_schema{"[sph]",
+                             {
+                                 {.name = "kernel", .type = Type::string},
+                             }};
 
 // Tables are not required as such: a missing table reads as empty, and its required keys then report
 // themselves missing ("particles.count: missing required key").
@@ -232,6 +248,8 @@ const TableSchema root_schema{
          .hi = at_most(3.0),
          .allowed = "1, 2 or 3"},
         {.name = "gamma", .type = Type::number, .lo = above(1.0)},
+        {.name = "eos", .type = Type::table, .table = &eos_schema},
+        {.name = "sph", .type = Type::table, .table = &sph_schema},
         {.name = "domain", .type = Type::table, .table = &domain_schema},
         {.name = "boundary", .type = Type::table, .table = &boundary_schema},
         {.name = "regions", .type = Type::table_array, .required = true, .table = &region_schema},
@@ -253,15 +271,28 @@ struct Named {
   E value;
 };
 
-// Boundary kinds (SPEC §2). Add new kinds here (and to BoundaryKind).
-constexpr std::array boundary_kinds{
-    Named<BoundaryKind>{"free", BoundaryKind::free},
-    Named<BoundaryKind>{"periodic", BoundaryKind::periodic},
-    Named<BoundaryKind>{"monaghan", BoundaryKind::monaghan},
-    Named<BoundaryKind>{"morris", BoundaryKind::morris},
-    Named<BoundaryKind>{"inflow", BoundaryKind::inflow},
-    Named<BoundaryKind>{"outflow", BoundaryKind::outflow},
-    Named<BoundaryKind>{"reentry", BoundaryKind::reentry},
+// Boundary kinds (SPEC §2): the registry's names (boundary/registry.hpp).
+const std::vector<Named<BoundaryKind>>& boundary_kind_names() {
+  static const std::vector<Named<BoundaryKind>> names = [] {
+    std::vector<Named<BoundaryKind>> v;
+    for (const BoundaryKindInfo& k : boundary_kinds()) v.push_back({k.name, k.kind});
+    return v;
+  }();
+  return names;
+}
+
+const std::vector<Named<KernelKind>>& kernel_names() {
+  static const std::vector<Named<KernelKind>> names = [] {
+    std::vector<Named<KernelKind>> v;
+    for (const KernelInfo& k : kernel_kinds) v.push_back({k.name, k.kind});
+    return v;
+  }();
+  return names;
+}
+
+constexpr std::array eos_kinds{
+    Named<EquationOfState::Kind>{"ideal_gas", EquationOfState::Kind::ideal_gas},
+    Named<EquationOfState::Kind>{"isothermal", EquationOfState::Kind::isothermal},
 };
 
 constexpr std::array integrator_methods{
@@ -303,9 +334,9 @@ constexpr std::array butcher_tables{
     ButcherName{"ARKODE_ARK548L2SAb_ERK_8_4_5", true},
 };
 
-constexpr std::array disk_eos_names{
-    Named<DiskEos>{"isothermal", DiskEos::isothermal},
-    Named<DiskEos>{"polytropic", DiskEos::polytropic},
+constexpr std::array disk_pressure_names{
+    Named<DiskPressure>{"isothermal", DiskPressure::isothermal},
+    Named<DiskPressure>{"polytropic", DiskPressure::polytropic},
 };
 
 constexpr std::array<std::string_view, 3> axis_names{"x", "y", "z"};
@@ -772,9 +803,8 @@ class Reader {
   }
 
   // A string naming one of `names` (case-insensitive).
-  template <class E, std::size_t N>
-  bool choice(const Scope& s, std::string_view key, const std::array<Named<E>, N>& names,
-              std::string_view what, E& out) const {
+  template <class E, class Names>
+  bool choice(const Scope& s, std::string_view key, const Names& names, std::string_view what, E& out) const {
     std::string text;
     if (!string(s, key, text)) return false;
     for (const Named<E>& n : names) {
@@ -859,38 +889,23 @@ void read_boundary(const Reader& r, const Scope& root, Scene& scene) {
                        ", not both (" + s.path(n_low ? low : high) + " is also set)");
     std::array<BoundaryKind, 2> kinds{BoundaryKind::free, BoundaryKind::free};
     if (n_both) {
-      r.choice(s, both, boundary_kinds, "boundary kind", kinds[0]);
+      r.choice(s, both, boundary_kind_names(), "boundary kind", kinds[0]);
       kinds[1] = kinds[0];
     } else {
-      r.choice(s, low, boundary_kinds, "boundary kind", kinds[0]);
-      r.choice(s, high, boundary_kinds, "boundary kind", kinds[1]);
+      r.choice(s, low, boundary_kind_names(), "boundary kind", kinds[0]);
+      r.choice(s, high, boundary_kind_names(), "boundary kind", kinds[1]);
     }
-    const bool periodic_low = kinds[0] == BoundaryKind::periodic;
-    const bool periodic_high = kinds[1] == BoundaryKind::periodic;
-    if (periodic_low != periodic_high) {
-      const std::string& side = periodic_low ? low : high;
-      const std::string& other = periodic_low ? high : low;
-      r.msg().fail(s.get(side), s.path(side),
-                   "periodic must be set on both sides of axis " + both + ", but " + s.path(other) +
-                       " is not periodic; set both, or use " + s.path(both) + " = \"periodic\"");
+    // Kinds that pair the two sides of an axis (periodic; re-entry, SPEC §2.4) on both or neither.
+    for (int side = 0; side < 2; ++side) {
+      const BoundaryKindInfo& k = boundary_info(kinds[side]);
+      if (!k.both_sides || kinds[1 - side] == kinds[side]) continue;
+      const std::string& name = side == 0 ? low : high;
+      const std::string& other = side == 0 ? high : low;
+      r.msg().fail(s.get(name), s.path(name),
+                   std::string(k.name) + " must be set on both sides of axis " + both + ", but " + s.path(other) +
+                       " is " + quote(boundary_info(kinds[1 - side]).name) + "; set both, or use " + s.path(both) +
+                       " = " + quote(k.name));
     }
-    // Re-entry (SPEC §2.4) pairs the two sides of an axis like periodic does.
-    const bool reentry_low = kinds[0] == BoundaryKind::reentry;
-    const bool reentry_high = kinds[1] == BoundaryKind::reentry;
-    if (reentry_low != reentry_high) {
-      const std::string& side = reentry_low ? low : high;
-      const std::string& other = reentry_low ? high : low;
-      r.msg().fail(s.get(n_both ? both : side), s.path(side),
-                   "reentry (inflow equal to outflow) must be set on both sides of axis " + both + ", but " +
-                       s.path(other) + " is not reentry; use " + s.path(both) + " = \"reentry\"");
-    }
-    for (int side = 0; side < 2; ++side)
-      if ((kinds[side] == BoundaryKind::inflow || kinds[side] == BoundaryKind::outflow) && axis != 0) {
-        const std::string& name = side == 0 ? low : high;
-        r.msg().fail(s.get(n_both ? both : name), s.path(name),
-                     "inflow and outflow boundaries are supported on the x axis only (the flow is normal to "
-                     "the boundary and along x)");
-      }
     scene.boundary[axis] = kinds;
   }
   bool any_inflow = false;
@@ -992,16 +1007,21 @@ bool read_disk(const Reader& r, const Scope& root, Scene& scene) {
   r.number(s, "rho0", d.rho0);
   r.number(s, "scale", d.scale);
   r.number(s, "radius", d.radius);
-  r.choice(s, "eos", disk_eos_names, "disk equation of state", d.eos);
-  const bool iso = d.eos == DiskEos::isothermal;
+  if (const toml::node* old = s.get("eos"))
+    r.msg().fail(old, s.path("eos"),
+                 "renamed disk.initial_pressure: it sets the initial pressure profile only (\"isothermal\" "
+                 "p = c_s^2 rho or \"polytropic\" p = K rho^gamma); the equation of state of the run is [eos] kind");
+  r.choice(s, "initial_pressure", disk_pressure_names, "initial pressure profile", d.initial_pressure);
+  const bool iso = d.initial_pressure == DiskPressure::isothermal;
   const std::string_view needed = iso ? "sound_speed" : "K", other = iso ? "K" : "sound_speed";
   if (!r.number(s, needed, iso ? d.sound_speed : d.K))
-    r.msg().fail(s.get("eos"), s.path("eos"),
+    r.msg().fail(s.get("initial_pressure"), s.path("initial_pressure"),
                  "needs " + s.path(needed) + (iso ? " (p = c_s^2 rho)" : " (p = K rho^gamma)"));
   if (const toml::node* o = s.get(other))
     r.msg().fail(o, s.path(other),
-                 "only for eos = " + quote(iso ? "polytropic" : "isothermal") + "; the case has eos = " +
-                     quote(iso ? "isothermal" : "polytropic") + ", which takes " + s.path(needed));
+                 "only for initial_pressure = " + quote(iso ? "polytropic" : "isothermal") +
+                     "; the case has initial_pressure = " + quote(iso ? "isothermal" : "polytropic") + ", which takes " +
+                     s.path(needed));
   scene.disk = d;
   return true;
 }
@@ -1017,6 +1037,23 @@ void read_external(const Reader& r, const Scope& root, Scene& scene) {
   r.number(h, "a", f.halo.a);
   r.number(h, "G", f.halo.G);
   r.vector(h, "centre", scene.dimension, f.halo.centre);
+}
+
+// [eos]: the ideal gas (10) unless kind = "isothermal", which needs sound_speed.
+void read_eos(const Reader& r, const Scope& root, Scene& scene) {
+  const Scope s = r.table(root, "eos");
+  r.choice(s, "kind", eos_kinds, "equation of state", scene.eos_kind);
+  const bool iso = scene.eos_kind == EquationOfState::Kind::isothermal;
+  if (iso && !r.number(s, "sound_speed", scene.eos_sound_speed))
+    r.msg().fail(s.get("kind"), s.path("kind"), "\"isothermal\" needs eos.sound_speed (p = c_s^2 rho)");
+  if (!iso && s.get("sound_speed"))
+    r.msg().fail(s.get("sound_speed"), s.path("sound_speed"),
+                 "only for eos.kind = \"isothermal\" (the ideal gas has c = sqrt(gamma p / rho))");
+}
+
+void read_sph(const Reader& r, const Scope& root, Scene& scene) {
+  const Scope s = r.table(root, "sph");
+  r.choice(s, "kernel", kernel_names(), "kernel", scene.kernel);
 }
 
 void read_particles(const Reader& r, const Scope& root, Scene& scene) {
@@ -1079,7 +1116,7 @@ void read_integrator(const Reader& r, const Scope& root, Scene& scene) {
   const Scope s = r.table(root, "integrator");
   IntegratorSettings& in = scene.integrator;
   r.choice(s, "method", integrator_methods, "integrator method", in.method);
-  r.number(s, "courant", in.courant);
+  r.number(s, "courant", in.courant_number);
   r.choice(s, "mode", step_modes, "step mode", in.mode);
   r.number(s, "rtol", in.rtol);
   r.number(s, "atol", in.atol);
@@ -1147,6 +1184,8 @@ Scene read_scene(const toml::table& doc, const Messages& msg, std::string name) 
   r.integer(root, "dimension", dimension);
   scene.dimension = static_cast<int>(dimension);
   r.number(root, "gamma", scene.gamma);
+  read_eos(r, root, scene);
+  read_sph(r, root, scene);
   read_domain(r, root, scene);
   read_boundary(r, root, scene);
   if (!read_disk(r, root, scene)) read_regions(r, root, scene);

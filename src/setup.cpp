@@ -1,7 +1,9 @@
 #include "sphark/setup.hpp"
 
-#include "sphark/kernel.hpp"
-#include "sphark/neighbours.hpp"
+#include "sphark/boundary/registry.hpp"
+
+#include "sphark/kernels/kernels.hpp"
+#include "sphark/neighbours/cell_list.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -56,9 +58,9 @@ void smooth_interfaces(const PhysicsParameters& p, const std::vector<double>& ma
                        std::vector<double>& ene) {
   const std::size_t n = mass.size();
   CellList<D> cl;
-  const CubicSpline<D> w(p.h);
-  const double support = CubicSpline<D>::support * p.h;
-  cl.configure(p.periodic, p.domain_min, p.domain_max, support);
+  const AnyKernel<D> w(p.kernel, p.h);
+  const double support = w.support_radius();
+  cl.configure(p.wraps, p.domain_min, p.domain_max, support);
   cl.build(pos.data(), n);
   // Σ_j m_j W_ij, Σ_j V_j W_ij, Σ_j V_j p_j W_ij, Σ_j V_j u_j W_ij with V_j = m_j/ρ_j.
   std::vector<double> sm(n, 0.0), sv(n, 0.0), sp(n, 0.0), su(n * D, 0.0);
@@ -69,12 +71,12 @@ void smooth_interfaces(const PhysicsParameters& p, const std::vector<double>& ma
     interface[i] = interface[i] || region[j] != region[i];
     sm[i] += mass[j] * wij;
     sv[i] += vol * wij;
-    sp[i] += vol * (p.gamma - 1.0) * rho[j] * ene[j] * wij;
+    sp[i] += vol * p.eos.pressure(rho[j], ene[j]) * wij;
     for (int d = 0; d < D; ++d) su[i * D + d] += vol * vel[j * D + d] * wij;
   });
   std::vector<double> new_rho(rho), new_prs(n), new_vel(vel);
   for (std::size_t i = 0; i < n; ++i) {
-    new_prs[i] = (p.gamma - 1.0) * rho[i] * ene[i];
+    new_prs[i] = p.eos.pressure(rho[i], ene[i]);
     if (!interface[i]) continue;
     new_rho[i] = sm[i] / sv[i];
     new_prs[i] = sp[i] / sv[i];
@@ -82,7 +84,7 @@ void smooth_interfaces(const PhysicsParameters& p, const std::vector<double>& ma
   }
   rho = new_rho;
   vel = new_vel;
-  for (std::size_t i = 0; i < n; ++i) ene[i] = new_prs[i] / ((p.gamma - 1.0) * rho[i]);  // (10)
+  for (std::size_t i = 0; i < n; ++i) ene[i] = p.eos.energy(rho[i], new_prs[i]);  // (10)
 }
 
 // [[regions]] velocity_radial, [perturbation] and [blast] (scene.hpp), after the lattice.
@@ -140,13 +142,14 @@ void apply_initial_features(const Scene& scene, const std::vector<double>& mass,
 PhysicsParameters physics_parameters(const Scene& scene, double h) {
   PhysicsParameters p;
   p.dimension = scene.dimension;
-  p.gamma = scene.gamma;
+  p.eos = scene.eos();
+  p.kernel = scene.kernel;
   p.h = h;
   p.viscosity = scene.viscosity;
   p.external = scene.external;
   for (int d = 0; d < 3; ++d) {
-    // Re-entry searches across the seam like a periodic axis (26).
-    p.periodic[d] = d < scene.dimension && (scene.periodic(d) || scene.boundary[d][0] == BoundaryKind::reentry);
+    // Periodic and re-entry axes: the search wraps across the seam (26).
+    p.wraps[d] = d < scene.dimension && boundary_info(scene.boundary[d][0]).wraps;
     p.domain_min[d] = scene.domain_min[d];
     p.domain_max[d] = scene.domain_max[d];
   }
@@ -162,6 +165,7 @@ InitialConditions make_initial_conditions(const Scene& scene) {
   for (const auto& r : scene.regions) total_mass += r.state.density * volume(r, dim);
   const double m_nominal = total_mass / static_cast<double>(scene.particle_count);
   const auto counts = lattice_counts(scene, m_nominal);
+  const EquationOfState ic_eos = scene.eos();
   double dx = 0.0;  // the largest spacing of any region
 
   std::vector<double> pos, vel, rho, ene;
@@ -172,7 +176,7 @@ InitialConditions make_initial_conditions(const Scene& scene) {
     const long nr = counts[r][0] * counts[r][1] * counts[r][2];
     if (nr == 0) continue;
     const double m = reg.state.density * volume(reg, dim) / static_cast<double>(nr);
-    const double e = reg.state.pressure / ((scene.gamma - 1.0) * reg.state.density);  // (10)
+    const double e = ic_eos.energy(reg.state.density, reg.state.pressure);  // (10)
     for (int d = 0; d < dim; ++d) dx = std::max(dx, (reg.max[d] - reg.min[d]) / static_cast<double>(counts[r][d]));
     // Lattice order: the axis with the most particles varies slowest, as the Rhs's cell order
     // does (neighbours.hpp), so that its gather from the state reads nearly in sequence.

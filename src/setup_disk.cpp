@@ -7,8 +7,8 @@
 #include <numeric>
 #include <string>
 
-#include "sphark/kernel.hpp"
-#include "sphark/neighbours.hpp"
+#include "sphark/kernels/kernels.hpp"
+#include "sphark/neighbours/cell_list.hpp"
 #include "sphark/setup.hpp"
 
 namespace sphark {
@@ -19,12 +19,12 @@ constexpr double two_pi = 2.0 * std::numbers::pi;
 // The profile (28) and two running integrals on a fine radial table, by the trapezoid rule:
 //   mass(r)  = 2π ∫_0^r ρ(s) s ds            (enclosed mass)
 //   rings(r) = ∫_0^r ds / Δ(s),  Δ = sqrt(m/ρ)  (number of rings of local spacing Δ inside r)
-struct Profile {
+struct DiskProfile {
   const Disk& disk;
   static constexpr int intervals = 200000;  // relative quadrature error ~1e-11
   std::vector<double> mass_table, rings_table;
 
-  explicit Profile(const Disk& d) : disk(d) {
+  explicit DiskProfile(const Disk& d) : disk(d) {
     mass_table.assign(intervals + 1, 0.0);
     const double dr = d.radius / intervals;
     for (int k = 1; k <= intervals; ++k) {
@@ -36,11 +36,11 @@ struct Profile {
   // (1/ρ) dp/dr of the continuum profile.
   double pressure_gradient_over_density(double r, double gamma) const {
     const double dlnrho = -std::tanh(r / disk.scale) / disk.scale;
-    if (disk.eos == DiskEos::isothermal) return disk.sound_speed * disk.sound_speed * dlnrho;
+    if (disk.initial_pressure == DiskPressure::isothermal) return disk.sound_speed * disk.sound_speed * dlnrho;
     return disk.K * gamma * std::pow(density(r), gamma - 1.0) * dlnrho;
   }
   double pressure(double rho, double gamma) const {
-    return disk.eos == DiskEos::isothermal ? disk.sound_speed * disk.sound_speed * rho : disk.K * std::pow(rho, gamma);
+    return disk.initial_pressure == DiskPressure::isothermal ? disk.sound_speed * disk.sound_speed * rho : disk.K * std::pow(rho, gamma);
   }
   double total_mass() const { return mass_table.back(); }
   void tabulate_rings(double m) {
@@ -73,7 +73,7 @@ struct Ring {
 // Equal-mass rings (setup.hpp): a centre particle, then K rings whose edges are equally spaced
 // in the ring coordinate rings(r) and whose particle counts are the annulus masses / m, rounded
 // by largest remainder to add up to N − 1; edges are then moved to enclose exactly those masses.
-std::vector<Ring> place_rings(Profile& prof, std::size_t n, double m) {
+std::vector<Ring> place_rings(DiskProfile& prof, std::size_t n, double m) {
   std::vector<Ring> rings{{0.0, 1}};
   const double r0 = prof.invert(prof.mass_table, m);  // edge of the centre particle's cell
   prof.tabulate_rings(m);
@@ -116,7 +116,7 @@ InitialConditions make_disk(const Scene& scene) {
   if (n < 8) throw CaseError("particles.count = " + std::to_string(n) + ": a [disk] needs at least 8 particles");
   const double gamma = scene.gamma;
 
-  Profile prof(disk);
+  DiskProfile prof(disk);
   const double m = prof.total_mass() / static_cast<double>(n);
   const std::vector<Ring> rings = place_rings(prof, n, m);
 
@@ -149,13 +149,14 @@ InitialConditions make_disk(const Scene& scene) {
   std::vector<double> rho(n, 0.0), ene(n);
   {
     CellList<2> cl;
-    const double support = CubicSpline<2>::support * h;
+    const AnyKernel<2> w(scene.kernel, h);
+    const double support = w.support_radius();
     cl.configure({false, false}, {0.0, 0.0}, {0.0, 0.0}, support);
     cl.build(pos.data(), n);
-    const CubicSpline<2> w(h);
     for_each_pair(cl, support, [&](std::size_t i, std::size_t, double r2) { rho[i] += m * w.value(std::sqrt(r2)); });
   }
-  for (std::size_t i = 0; i < n; ++i) ene[i] = prof.pressure(rho[i], gamma) / ((gamma - 1.0) * rho[i]);  // (10)
+  const EquationOfState eos = scene.eos();
+  for (std::size_t i = 0; i < n; ++i) ene[i] = eos.energy(rho[i], prof.pressure(rho[i], gamma));  // (10)
 
   // Velocities. The radial force on each ring is measured, not assumed: one Rhs evaluation at
   // rest gives the SPH pressure acceleration (9) of every particle, averaged over its ring;
@@ -163,11 +164,13 @@ InitialConditions make_disk(const Scene& scene) {
   // summation density the particles actually have are all in the balance, and the disk starts
   // without a radial kick. Rings whose kernel reaches past the edge (r > R − 2h) feel the
   // expansion into vacuum, which no rotation can balance: they take the continuum (r/ρ) dp/dr.
-  StateLayout layout{2, n, 0};
+  const StateLayout layout{2, n, 0};
   std::vector<double> y(layout.size(), 0.0), ydot(layout.size(), 0.0);
-  std::copy(pos.begin(), pos.end(), y.begin() + static_cast<std::ptrdiff_t>(layout.position()));
-  std::copy(rho.begin(), rho.end(), y.begin() + static_cast<std::ptrdiff_t>(layout.density()));
-  std::copy(ene.begin(), ene.end(), y.begin() + static_cast<std::ptrdiff_t>(layout.energy()));
+  const StateView state(y.data(), layout);
+  const ConstStateView rates(ydot.data(), layout);
+  std::copy(pos.begin(), pos.end(), state.positions().begin());
+  std::copy(rho.begin(), rho.end(), state.densities().begin());
+  std::copy(ene.begin(), ene.end(), state.energies().begin());
   {
     PhysicsParameters gas_only = ic.parameters;
     gas_only.external = ExternalForce{};
@@ -181,7 +184,7 @@ InitialConditions make_disk(const Scene& scene) {
     const double dx = pos[2 * i] - disk.centre[0], dy = pos[2 * i + 1] - disk.centre[1];
     const double r = std::hypot(dx, dy);
     if (r == 0.0) continue;
-    const double* a = ydot.data() + layout.velocity() + 2 * i;
+    const double* a = rates.velocity(i);
     double ext[2] = {0.0, 0.0};
     scene.external.add<2>(&pos[2 * i], ext);
     a_pressure[ring_of[i]] += (a[0] * dx + a[1] * dy) / r;
@@ -190,7 +193,7 @@ InitialConditions make_disk(const Scene& scene) {
   std::vector<double> v_phi(rings.size(), 0.0);
   for (std::size_t j = 1; j < rings.size(); ++j) {
     const double r = rings[j].radius, cnt = static_cast<double>(rings[j].count);
-    const double ap = r > disk.radius - CubicSpline<2>::support * h ? -prof.pressure_gradient_over_density(r, gamma)
+    const double ap = r > disk.radius - ic.parameters.support_radius() ? -prof.pressure_gradient_over_density(r, gamma)
                                                                      : a_pressure[j] / cnt;
     v_phi[j] = std::sqrt(std::max(0.0, -r * (ap + a_external[j] / cnt)));
   }
@@ -198,8 +201,8 @@ InitialConditions make_disk(const Scene& scene) {
     const double dx = pos[2 * i] - disk.centre[0], dy = pos[2 * i + 1] - disk.centre[1];
     const double r = std::hypot(dx, dy);
     if (r == 0.0) continue;
-    y[layout.velocity() + 2 * i] = -v_phi[ring_of[i]] * dy / r;  // counter-clockwise
-    y[layout.velocity() + 2 * i + 1] = v_phi[ring_of[i]] * dx / r;
+    state.u(i, 0) = -v_phi[ring_of[i]] * dy / r;  // counter-clockwise
+    state.u(i, 1) = v_phi[ring_of[i]] * dx / r;
   }
   ic.state = std::move(y);
   return ic;

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "sphark/rhs.hpp"
+#include "sphark/hydro/system.hpp"
 
 namespace sphark::testing {
 
@@ -24,11 +24,11 @@ struct SoundWave {
 inline SoundWave sound_wave(std::size_t n, double amplitude, bool viscosity = false) {
   SoundWave w;
   w.params.dimension = 1;
-  w.params.gamma = 5.0 / 3.0;
+  w.params.eos = EquationOfState::ideal_gas(5.0 / 3.0);
   const double dx = 1.0 / double(n);
   w.params.h = 1.3 * dx;
   w.params.viscosity.enabled = viscosity;
-  w.params.periodic = {true, false, false};
+  w.params.wraps = {true, false, false};
   w.params.domain_min = {0.0, 0.0, 0.0};
   w.params.domain_max = {1.0, 0.0, 0.0};
   StateLayout l{1, n, 0};
@@ -38,7 +38,7 @@ inline SoundWave sound_wave(std::size_t n, double amplitude, bool viscosity = fa
     w.y0[l.position() + i] = x;
     w.y0[l.velocity() + i] = amplitude * std::sin(2.0 * std::numbers::pi * x);
     w.y0[l.density() + i] = 1.0;
-    w.y0[l.energy() + i] = 0.6 / ((w.params.gamma - 1.0) * 1.0);  // (10)
+    w.y0[l.energy() + i] = 0.6 / ((w.params.eos.gamma - 1.0) * 1.0);  // (10)
     w.constants.mass.push_back(dx);
     w.constants.id.push_back(static_cast<std::int64_t>(i));
   }

@@ -7,53 +7,34 @@
 #include <set>
 
 #include "sphark/analysis/riemann.hpp"
-#include "sphark/boundary/boundaries.hpp"
 #include "sphark/config.hpp"
-#include "sphark/integrate/integrator.hpp"
-#include "sphark/setup.hpp"
+#include "sphark/simulation.hpp"
 #include "support.hpp"
 
 using namespace sphark;
 
 namespace {
 
+// A run of the scene through the simulation loop (sphark run's: a step, then the boundaries'
+// actions between steps).
 struct Run {
-  std::unique_ptr<System> system;
-  std::unique_ptr<Integrator> integrator;
+  explicit Run(const Scene& scene) : sim(scene) {}
+  Simulation sim;
+  const SphSystem& system() const { return sim.system(); }
+  double time() const { return sim.time(); }
 };
 
-Run start(const Scene& scene) {
-  InitialConditions ic = make_initial_conditions(scene);
-  Run r;
-  r.system = make_scene_system(scene, ic);
-  r.integrator = make_integrator(scene.integrator, *r.system, ic.state);
-  return r;
-}
-
-// One step and the between-steps boundary actions, as sphark::run does them.
-void step(Run& r, double t_stop) {
-  r.integrator->step(t_stop);
-  if (r.system->has_particle_actions())
-    if (auto y = r.system->update_particle_set(r.integrator->time(), r.integrator->state()))
-      r.integrator->reinitialize(*y, r.integrator->time());
-}
+void step(Run& r, double t_stop) { r.sim.step(t_stop); }
 
 template <class F>
 void for_each_gas(const Run& r, F f) {
-  const auto& l = r.system->layout();
-  const auto y = r.integrator->state();
-  const int D = l.dimension;
-  for (std::size_t i = 0; i < l.n; ++i)
-    if (r.system->is_gas(i))
-      f(i, y[l.position() + i * D], y[l.velocity() + i * D], y[l.density() + i],
-        r.system->pressure(y[l.density() + i], y[l.energy() + i]), r.system->particles().mass[i]);
+  const SphSystem& sys = r.system();
+  const ConstStateView y(r.sim.state().data(), sys.layout());
+  for (std::size_t i = 0; i < y.count(); ++i)
+    if (sys.is_gas(i)) f(i, y.x(i, 0), y.u(i, 0), y.rho(i), sys.pressure(y.rho(i), y.e(i)), sys.particles().mass[i]);
 }
 
-std::size_t gas_count(const Run& r) {
-  std::size_t n = 0;
-  for_each_gas(r, [&](auto...) { ++n; });
-  return n;
-}
+std::size_t gas_count(const Run& r) { return r.system().gas_count(); }
 
 }  // namespace
 
@@ -71,7 +52,7 @@ struct WallResult {
 // and measures the state between the reflected shock and the right wall.
 WallResult run_wall(const std::string& kind, const std::vector<std::string>& sets = {}) {
   const Scene scene = load_scene(testing::source_path("cases/wall_" + kind + "_1d.toml"), sets);
-  Run r = start(scene);
+  Run r(scene);
   WallResult w;
   for_each_gas(r, [&](auto, auto, auto, auto, auto, double m) { w.mass0 += m; });
   // Exact: the incident shock (SPEC §3), then the post-shock state against its mirror image
@@ -81,18 +62,18 @@ WallResult run_wall(const std::string& kind, const std::vector<std::string>& set
   w.reflected = analysis::solve_riemann(post, {post.density, -post.velocity, post.pressure}, scene.gamma);
   const double t_hit = 1.0 / w.incident.right_head_speed;
   // The numerical shock is a few h wide: its front reaches the wall ~4h/S before t_hit.
-  const double t_front = t_hit - 4.0 * r.system->h() / w.incident.right_head_speed;
+  const double t_front = t_hit - 4.0 * r.system().h() / w.incident.right_head_speed;
   const double t_end = 1.4;
-  while (r.integrator->time() < t_end) {
+  while (r.time() < t_end) {
     step(r, t_end);
     long beyond = 0;
     for_each_gas(r, [&](auto, double x, auto...) { beyond += (x < -1.0 || x > 1.0); });
-    (r.integrator->time() < t_front ? w.escaped_before_reflection : w.escaped_after) += beyond;
+    (r.time() < t_front ? w.escaped_before_reflection : w.escaped_after) += beyond;
   }
   for_each_gas(r, [&](auto, auto, auto, auto, auto, double m) { w.mass += m; });
   const double x_shock = 1.0 + w.reflected.left_head_speed * (t_end - t_hit);  // left-moving
   // Between the reflected shock (plus 4 h of its smeared width) and the wall (minus 3 h).
-  const double h = r.system->h();
+  const double h = r.system().h();
   for_each_gas(r, [&](auto, double x, double ux, double rh, double pr, auto) {
     if (x > x_shock + 4 * h && x < 1.0 - 3 * h) {
       w.rho += rh;
@@ -160,19 +141,19 @@ struct ChannelResult {
 // the particle count and that ids are unique and new particles get ids never used before.
 ChannelResult run_channel(const std::string& name, const std::vector<std::string>& sets = {}) {
   const Scene scene = load_scene(testing::source_path("cases/" + name + ".toml"), sets);
-  Run r = start(scene);
+  Run r(scene);
   ChannelResult c;
   c.n0 = c.n_min = c.n_max = gas_count(r);
   std::int64_t max_id = 0;
-  for (auto id : r.system->particles().id) max_id = std::max(max_id, id);
-  std::set<std::int64_t> seen(r.system->particles().id.begin(), r.system->particles().id.end());
+  for (auto id : r.system().particles().id) max_id = std::max(max_id, id);
+  std::set<std::int64_t> seen(r.system().particles().id.begin(), r.system().particles().id.end());
   const double t_end = scene.end_time();
-  while (r.integrator->time() < t_end) {
+  while (r.time() < t_end) {
     step(r, t_end);
     const std::size_t n = gas_count(r);
     c.n_min = std::min(c.n_min, n);
     c.n_max = std::max(c.n_max, n);
-    const auto& ids = r.system->particles().id;
+    const auto& ids = r.system().particles().id;
     std::set<std::int64_t> now(ids.begin(), ids.end());
     c.ids_unique = c.ids_unique && now.size() == ids.size();
     for (auto id : now)
@@ -183,7 +164,7 @@ ChannelResult run_channel(const std::string& name, const std::vector<std::string
       }
   }
   const auto& st = scene.regions.front().state;
-  const double lo = scene.domain_min[0], hi = scene.domain_max[0], h = r.system->h();
+  const double lo = scene.domain_min[0], hi = scene.domain_max[0], h = r.system().h();
   for_each_gas(r, [&](auto, double x, double u, double rho, auto, auto) {
     if (x < lo + 2 * h || x > hi - 2 * h) return;
     c.max_drho = std::max(c.max_drho, std::abs(rho / st.density - 1.0));

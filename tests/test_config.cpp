@@ -129,7 +129,7 @@ void check_same(const Scene& a, const Scene& b) {
   BOOST_TEST(a.integrator.table == b.integrator.table);
   BOOST_TEST(a.integrator.rtol == b.integrator.rtol);
   BOOST_TEST(a.integrator.atol == b.integrator.atol);
-  BOOST_TEST(a.integrator.courant == b.integrator.courant);
+  BOOST_TEST(a.integrator.courant_number == b.integrator.courant_number);
   BOOST_TEST(a.integrator.max_steps == b.integrator.max_steps);
   BOOST_TEST(a.output.times == b.output.times, boost::test_tools::per_element());
   BOOST_TEST(a.output.file == b.output.file);
@@ -427,7 +427,7 @@ BOOST_AUTO_TEST_CASE(full_case_values) {
   BOOST_TEST((s.integrator.method == IntegratorMethod::arkode));
   BOOST_TEST((s.integrator.mode == StepMode::adaptive));
   BOOST_TEST(s.integrator.table == "ARKODE_DORMAND_PRINCE_7_4_5");
-  BOOST_TEST(s.integrator.courant == 1.75);
+  BOOST_TEST(s.integrator.courant_number == 1.75);
   BOOST_TEST(s.integrator.rtol == 1e-6);
   BOOST_TEST(s.integrator.atol == 1e-10);
   BOOST_TEST(s.integrator.max_steps == 5000);
@@ -463,7 +463,7 @@ BOOST_AUTO_TEST_CASE(defaults_and_shorthand) {
   BOOST_TEST((s.integrator.method == IntegratorMethod::rk2));
   BOOST_TEST((s.integrator.mode == StepMode::fixed));
   BOOST_TEST(s.integrator.table == "midpoint");  // the default for fixed steps
-  BOOST_TEST(s.integrator.courant == 0.3);
+  BOOST_TEST(s.integrator.courant_number == 0.3);
   BOOST_TEST(s.integrator.rtol == 1e-4);
   BOOST_TEST(s.integrator.atol == 1e-8);
   BOOST_TEST(s.integrator.max_steps == 10'000'000);

@@ -107,7 +107,7 @@ std::string case_with(const std::string& disk_and_external) {
 }
 
 const std::string good_disk =
-    "[disk]\nrho0 = 1.0\nscale = 1.0\nradius = 2.0\neos = \"isothermal\"\nsound_speed = 0.3\n";
+    "[disk]\nrho0 = 1.0\nscale = 1.0\nradius = 2.0\ninitial_pressure = \"isothermal\"\nsound_speed = 0.3\n";
 
 void check_error(const std::string& text, const std::vector<std::string>& needles) {
   try {
@@ -200,13 +200,13 @@ BOOST_AUTO_TEST_CASE(bad_external_and_disk_keys_are_reported) {
               {"regions", "give either [[regions]] or [disk], not both"});
   std::string no_cs = good_disk;
   no_cs.erase(no_cs.find("sound_speed"));
-  check_error(case_with(no_cs), {"disk.eos = \"isothermal\"", "needs disk.sound_speed"});
-  check_error(case_with(good_disk + "K = 1.0\n"), {"disk.K = 1.0", "only for eos = \"polytropic\""});
+  check_error(case_with(no_cs), {"disk.initial_pressure = \"isothermal\"", "needs disk.sound_speed"});
+  check_error(case_with(good_disk + "K = 1.0\n"), {"disk.K = 1.0", "only for initial_pressure = \"polytropic\""});
   std::string bad_eos = good_disk;
   bad_eos.replace(bad_eos.find("isothermal"), 10, "adiabatic");
-  check_error(case_with(bad_eos), {"unknown disk equation of state", "\"isothermal\", \"polytropic\""});
+  check_error(case_with(bad_eos), {"unknown initial pressure profile", "\"isothermal\", \"polytropic\""});
   std::string no_radius = good_disk;
-  no_radius.erase(no_radius.find("radius"), no_radius.find("eos") - no_radius.find("radius"));
+  no_radius.erase(no_radius.find("radius"), no_radius.find("initial_pressure") - no_radius.find("radius"));
   check_error(case_with(no_radius), {"disk.radius: missing required key"});
   std::string one_d = case_with(good_disk);
   one_d.replace(0, 13, "dimension = 1");
@@ -245,13 +245,13 @@ BOOST_AUTO_TEST_CASE(set_up_places_equal_masses_on_rings) {
   BOOST_TEST(ic.parameters.external.halo_enabled);
 }
 
-// eos = "polytropic": p = K ρ^γ at every particle, E from (10); circular velocities, finite.
+// initial_pressure = "polytropic": p = K ρ^γ at every particle, E from (10); circular velocities, finite.
 BOOST_AUTO_TEST_CASE(polytropic_disk_sets_pressure_from_k) {
   const std::string text = case_with(
-      "[disk]\nrho0 = 1.0\nscale = 1.0\nradius = 2.0\neos = \"polytropic\"\nK = 0.04\n"
+      "[disk]\nrho0 = 1.0\nscale = 1.0\nradius = 2.0\ninitial_pressure = \"polytropic\"\nK = 0.04\n"
       "[external.halo]\nrho0 = 0.37\na = 1.0\n");
   const Scene s = parse_scene(text, "case.toml");
-  BOOST_TEST((s.disk->eos == DiskEos::polytropic));
+  BOOST_TEST((s.disk->initial_pressure == DiskPressure::polytropic));
   const auto ic = make_initial_conditions(s);
   const DiskState d = state_of(ic.state, ic.constants.mass);
   BOOST_TEST_REQUIRE(d.n == 500u);
@@ -269,7 +269,7 @@ BOOST_AUTO_TEST_CASE(polytropic_disk_sets_pressure_from_k) {
 BOOST_AUTO_TEST_CASE(disk_stays_in_equilibrium_for_three_rotations) {
   const Scene s = small_disk();
   BOOST_TEST((s.integrator.method == IntegratorMethod::rk2));
-  BOOST_TEST(s.integrator.courant == IntegratorSettings{}.courant);
+  BOOST_TEST(s.integrator.courant_number == IntegratorSettings{}.courant_number);
   const auto ic = make_initial_conditions(s);
   auto sys = make_system(ic.parameters, ic.constants);
   auto in = make_integrator(s.integrator, *sys, ic.state);

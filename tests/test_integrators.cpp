@@ -21,7 +21,7 @@ namespace {
 // fixed step dt = K × limit.
 class LinearOde final : public OdeSystem {
  public:
-  explicit LinearOde(std::vector<double> lambda, double limit) : lambda_(std::move(lambda)) { limits_.courant = limit; }
+  explicit LinearOde(std::vector<double> lambda, double limit) : lambda_(std::move(lambda)) { limits_.signal_dt = limit; }
   int evaluate(double, const double* y, double* ydot) override {
     for (std::size_t i = 0; i < lambda_.size(); ++i) ydot[i] = lambda_[i] * y[i];
     ++evaluations_;
@@ -39,14 +39,14 @@ IntegratorSettings arkode_fixed(const std::string& table, double courant) {
   s.method = IntegratorMethod::arkode;
   s.mode = StepMode::fixed;
   s.table = table;
-  s.courant = courant;
+  s.courant_number = courant;
   return s;
 }
 
 IntegratorSettings rk2(double courant) {
   IntegratorSettings s;
   s.method = IntegratorMethod::rk2;
-  s.courant = courant;
+  s.courant_number = courant;
   return s;
 }
 
@@ -221,7 +221,7 @@ namespace {
 // outflow), with a constant CFL limit.
 class ResizableOde final : public OdeSystem {
  public:
-  ResizableOde(std::vector<double> l, double limit) : lambda(std::move(l)) { limits_.courant = limit; }
+  ResizableOde(std::vector<double> l, double limit) : lambda(std::move(l)) { limits_.signal_dt = limit; }
   int evaluate(double, const double* y, double* ydot) override {
     for (std::size_t i = 0; i < lambda.size(); ++i) ydot[i] = lambda[i] * y[i];
     ++evaluations_;
@@ -238,7 +238,7 @@ IntegratorSettings adaptive(IntegratorMethod m, const std::string& table, double
   s.table = table;
   s.rtol = rtol;
   s.atol = rtol * 1e-3;
-  s.courant = 0.3;
+  s.courant_number = 0.3;
   return s;
 }
 

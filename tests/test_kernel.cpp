@@ -6,7 +6,7 @@
 #include <numbers>
 #include <random>
 
-#include "sphark/kernel.hpp"
+#include "sphark/kernels/kernels.hpp"
 
 using namespace sphark;
 

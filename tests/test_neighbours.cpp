@@ -8,7 +8,7 @@
 #include <set>
 #include <utility>
 
-#include "sphark/neighbours.hpp"
+#include "sphark/neighbours/cell_list.hpp"
 
 using namespace sphark;
 

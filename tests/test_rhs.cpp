@@ -12,6 +12,7 @@
 #include <utility>
 
 #include "sphark/integrate/integrator.hpp"
+#include "sphark/integrate/vectors.hpp"
 #include "sphark/rhs.hpp"
 
 using namespace sphark;
@@ -31,11 +32,11 @@ Cloud random_cloud(int D, std::size_t per_axis, unsigned seed, bool periodic) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   Cloud c;
   c.params.dimension = D;
-  c.params.gamma = 1.4;
+  c.params.eos = EquationOfState::ideal_gas(1.4);
   const double dx = 1.0 / double(per_axis);
   c.params.h = 1.3 * dx;
   for (int d = 0; d < D; ++d) {
-    c.params.periodic[d] = periodic;
+    c.params.wraps[d] = periodic;
     c.params.domain_min[d] = 0.0;
     c.params.domain_max[d] = 1.0;
   }
@@ -158,7 +159,7 @@ BOOST_AUTO_TEST_CASE(one_and_two_threads_bitwise_identical_in_a_strip_with_exter
     Cloud c = random_cloud(2, 100, 60, true);
     const StateLayout l{2, c.constants.mass.size(), 0};
     if (strip) {
-      c.params.periodic = {false, true, false};
+      c.params.wraps = {false, true, false};
       // x ∈ [0, 10): 192 cells of 2h; y ∈ [0, 1) periodic: 19 cells.
       for (std::size_t i = 0; i < l.n; ++i) c.y[l.position() + 2 * i] *= 10.0;
       c.params.domain_max = {10.0, 1.0, 0.0};
@@ -203,9 +204,9 @@ BOOST_AUTO_TEST_CASE(non_physical_state_is_a_recoverable_failure) {
   Cloud c = random_cloud(2, 10, 40, false);
   const StateLayout l{2, c.constants.mass.size(), 0};
   auto sys = make_system(c.params, c.constants);
-  SundialsContext ctx;
-  N_Vector y = N_VMake_Serial(static_cast<sunindextype>(c.y.size()), c.y.data(), ctx);
-  N_Vector ydot = N_VNew_Serial(static_cast<sunindextype>(c.y.size()), ctx);
+  StateVectors vectors;
+  N_Vector y = N_VMake_Serial(static_cast<sunindextype>(c.y.size()), c.y.data(), vectors.context());
+  N_Vector ydot = N_VNew_Serial(static_cast<sunindextype>(c.y.size()), vectors.context());
   BOOST_TEST(sphark::rhs(0.0, y, ydot, sys.get()) == 0);
   c.y[l.density() + 17] = -0.1;
   BOOST_TEST(sphark::rhs(0.5, y, ydot, sys.get()) > 0);

@@ -11,7 +11,7 @@
 #include <unistd.h>
 
 #include "sphark/analysis/shock_tube.hpp"
-#include "sphark/bench_accuracy.hpp"
+#include "bench/accuracy.hpp"
 #include "sphark/config.hpp"
 #include "sphark/io/hdf5_output.hpp"
 #include "sphark/run.hpp"

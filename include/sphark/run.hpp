@@ -1,5 +1,6 @@
-// Running a scene end to end: set-up, the integrator, the output schedule, diagnostics,
-// progress and failures (DESIGN.md data flow). The CLI's `sphark run` is a thin shell over it.
+// Running a scene end to end with its output (DESIGN.md data flow): the simulation loop
+// (simulation.hpp) with the observers that write snapshots and diagnostics, check the walls and
+// show progress; restart and failures. The CLI's `sphark run` is a thin shell over it.
 #pragma once
 
 #include <array>
@@ -10,6 +11,7 @@
 
 #include "sphark/integrate/integrator.hpp"
 #include "sphark/scene.hpp"
+#include "sphark/simulation.hpp"
 
 namespace sphark {
 
@@ -34,13 +36,6 @@ struct RunOptions {
   // skipped; the restart state is the new file's first snapshot (if initial_snapshot).
   std::string restart;
   long restart_snapshot = -1;
-};
-
-// Conserved totals of a state: Σ m, Σ m u, Σ m (½|u|² + E).
-struct Totals {
-  double mass = 0.0;
-  std::array<double, 3> momentum{0.0, 0.0, 0.0};
-  double energy = 0.0;
 };
 
 struct RunSummary {
@@ -69,10 +64,14 @@ RunSummary run(const Scene& scene, const RunOptions& options);
 
 // Writes the state y of `system` at time t as one snapshot of `out` (what run() writes;
 // periodic coordinates wrapped into the domain). For users driving their own integrator.
-void write_state_snapshot(io::SnapshotWriter& out, const System& system, std::span<const double> y, double t,
+void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& system, std::span<const double> y, double t,
                           long step);
 
-// Exit statuses of `sphark run` (documented in the README).
+// Reads snapshot k (negative: from the end) of an earlier output as the start of a run of
+// `scene`, whose physics must be that of the case stored in the file (CaseError otherwise).
+StartPoint load_restart(const Scene& scene, const std::string& file, long k);
+
+// Exit statuses of `sphark run` (docs/restart-and-failures.md).
 enum ExitStatus : int {
   exit_ok = 0,
   exit_run_failed = 1,  // the integration stopped: non-physical state or SUNDIALS failure

@@ -10,19 +10,14 @@
 #include <string>
 #include <vector>
 
+#include "sphark/eos.hpp"
 #include "sphark/external_force.hpp"
+#include "sphark/kernels/kernels.hpp"
 
 namespace sphark {
 
-// What happens at one side of the domain along one axis (SPEC §2):
-//   free      matter–vacuum boundary, nothing special (§2.5)
-//   periodic  the opposite side continues the domain (both sides)
-//   monaghan  a solid wall of Monaghan virtual particles with the repulsive force (25) (§2.1)
-//   morris    a solid wall of Morris particles, several fixed layers whose ρ, E evolve (§2.2)
-//   inflow    particles enter in the [boundary.inflow] state (§2.3)
-//   outflow   particles leave (plain, or through a buffer zone) (§2.3)
-//   reentry   inflow equal to outflow: a particle leaving through one side comes back at the
-//             other with the initial state, seam search (26) (§2.4; both sides)
+// What happens at one side of the domain along one axis (SPEC §2); the kinds, their names and
+// properties: boundary/registry.hpp.
 enum class BoundaryKind { free, periodic, monaghan, morris, inflow, outflow, reentry };
 
 // The repulsive force (25) of Monaghan walls. 0 = the default: D = the largest c² + |u|² of
@@ -72,16 +67,17 @@ struct Perturbation {
 
 // [disk]: a 2D gas disk of density ρ(r) = ρ0 / cosh(r/L) (28) out to radius R, in rotational
 // equilibrium v_φ² = r dΦ/dr + (r/ρ) dp/dr (SPEC §2.5); the alternative to [[regions]].
-// Placement and velocities: setup.hpp (make_disk).
-enum class DiskEos { isothermal, polytropic };
+// Placement and velocities: setup.hpp (make_disk). The initial pressure profile is that of an
+// isothermal or a polytropic gas; the gas then evolves with the scene's equation of state ([eos]).
+enum class DiskPressure { isothermal, polytropic };
 struct Disk {
   std::array<double, 3> centre{0.0, 0.0, 0.0};
   double rho0 = 1.0;    // central density ρ0
   double scale = 1.0;   // L
   double radius = 1.0;  // R
-  DiskEos eos = DiskEos::isothermal;
-  double sound_speed = 0.0;  // isothermal: p = c_s² ρ
-  double K = 0.0;            // polytropic: p = K ρ^γ (γ = the scene's gamma)
+  DiskPressure initial_pressure = DiskPressure::isothermal;
+  double sound_speed = 0.0;  // isothermal profile: p = c_s² ρ
+  double K = 0.0;            // polytropic profile: p = K ρ^γ (γ = the scene's gamma)
 };
 
 // Monaghan artificial viscosity (11)–(12).
@@ -103,8 +99,8 @@ struct IntegratorSettings {
                              // empty: midpoint for fixed, Heun–Euler for adaptive
   double rtol = 1e-4;        // ARKODE adaptive and CVODE
   double atol = 1e-8;        // ARKODE adaptive and CVODE
-  // All methods: Courant number K of (22).
-  double courant = 0.3;
+  // All methods: the Courant number K of (22) (integrator.courant).
+  double courant_number = 0.3;
   long max_steps = 10'000'000;  // safety net against a run that never ends
 };
 
@@ -118,6 +114,12 @@ struct Scene {
   std::string name;       // case name (file stem)
   int dimension = 1;      // 1, 2 or 3
   double gamma = 5.0 / 3.0;
+  // [eos]: the equation of state of the run (eos.hpp): the ideal gas (10) by default, or
+  // isothermal with sound speed eos_sound_speed.
+  EquationOfState::Kind eos_kind = EquationOfState::Kind::ideal_gas;
+  double eos_sound_speed = 0.0;
+  // [sph] kernel: the smoothing kernel (kernels/kernels.hpp); the cubic spline (6) by default.
+  KernelKind kernel = KernelKind::cubic_spline;
 
   std::array<double, 3> domain_min{0.0, 0.0, 0.0};
   std::array<double, 3> domain_max{0.0, 0.0, 0.0};
@@ -150,6 +152,10 @@ struct Scene {
   std::string case_text;  // the case as TOML, overrides applied (stored in the output)
 
   double end_time() const { return output.times.empty() ? 0.0 : output.times.back(); }
+  EquationOfState eos() const {
+    return eos_kind == EquationOfState::Kind::ideal_gas ? EquationOfState::ideal_gas(gamma)
+                                                        : EquationOfState::isothermal(gamma, eos_sound_speed);
+  }
   // Both sides are periodic (the reader rejects periodic on one side only).
   bool periodic(int axis) const { return boundary[axis][0] == BoundaryKind::periodic; }
   bool has(BoundaryKind k) const {

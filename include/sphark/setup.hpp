@@ -28,7 +28,9 @@
 
 #include <vector>
 
-#include "sphark/rhs.hpp"
+#include <memory>
+
+#include "sphark/hydro/system.hpp"
 #include "sphark/scene.hpp"
 
 namespace sphark {
@@ -36,11 +38,19 @@ namespace sphark {
 struct InitialConditions {
   PhysicsParameters parameters;
   ParticleConstants constants;
-  std::vector<double> state;  // StateLayout order
+  std::vector<double> state;  // StateLayout order (the gas; make_scene_system adds the boundaries')
   double spacing = 0.0;       // Δx_max (the largest region spacing; h = h_factor Δx_max)
 };
 
 InitialConditions make_initial_conditions(const Scene& scene);
+
+// The SPH system of the scene with the particles of its boundaries (walls, inflow zone, outflow
+// buffer; src/boundary/): ic.state and ic.constants are replaced by the system's (the gas, the
+// boundary particles the state carries after it, the Morris walls' ρ and E in the wall block).
+// A scene without walls or flow boundaries gets the plain gas system (it pays nothing for them).
+// Throws std::invalid_argument for a geometry the search cannot take (a periodic axis shorter
+// than 3 kernel supports).
+std::unique_ptr<SphSystem> make_scene_system(const Scene& scene, InitialConditions& ic);
 
 // The [disk] set-up (src/setup_disk.cpp; make_initial_conditions calls it for a case with a
 // [disk]): a 2D gas disk ρ(r) = ρ0 / cosh(r/L) (28) out to r = R about disk.centre.

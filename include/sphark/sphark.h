@@ -1,5 +1,5 @@
 /* The C API of sphark: an SPH system built from a case file, for solvers written in C (or
- * anything with a C FFI) that bring their own time integrator.
+ * anything with a C FFI), with their own time integrator or the case's (sphark_advance).
  *
  *   sphark_system* s = sphark_create("cases/shock_tube_1d.toml", overrides, n_overrides);
  *   if (!s) { fprintf(stderr, "%s\n", sphark_last_error()); ... }
@@ -11,7 +11,8 @@
  *   sphark_destroy(s);
  *
  * The state is the one contiguous vector of include/sphark/state.hpp (positions D·n,
- * velocities D·n, density n, internal energy n). Functions returning int give SPHARK_OK (0)
+ * velocities D·n, density n, internal energy n of the particles that move, then density and
+ * energy of the Morris wall particles, if any). Functions returning int give SPHARK_OK (0)
  * or a negative sphark_status; the message of the last failure in the calling thread is
  * sphark_last_error(). Nothing here throws.
  */
@@ -30,6 +31,7 @@ typedef struct sphark_system sphark_system;
 
 enum sphark_status {
   SPHARK_OK = 0,
+  SPHARK_ERR_RUN = -1,      /* sphark_advance: the integration stopped (the message gives time, step, particle) */
   SPHARK_ERR_CASE = -2,     /* bad case file or override (the message names the key) */
   SPHARK_ERR_IO = -3,       /* output cannot be written */
   SPHARK_ERR_ARGUMENT = -4, /* NULL system, wrong array length, no output open, ... */
@@ -61,10 +63,17 @@ void* sphark_rhs_user_data(sphark_system* s);
 /* Why the last evaluation refused its state ("" if it did not). */
 const char* sphark_rhs_failure(const sphark_system* s);
 
-/* The held state (n == sphark_state_size) and its time. */
+/* The held state (n == sphark_state_size) and its time; setting it restarts the case's
+ * integrator from (t, y). */
 int sphark_get_state(const sphark_system* s, double* y, size_t n);
 int sphark_set_state(sphark_system* s, const double* y, size_t n, double t);
 double sphark_time(const sphark_system* s);
+
+/* Integrates the held state to t_end with the case's integrator, through sphark's simulation
+ * loop (the CFL step, the boundaries' actions between steps), as `sphark run` does; the steps
+ * taken so far. On SPHARK_ERR_RUN the held state is the last accepted one. */
+int sphark_advance(sphark_system* s, double t_end);
+long sphark_step_count(const sphark_system* s);
 
 /* Step limits: the CFL step K·min(Δt_1, Δt_2) (22)–(24) of the state of the most recent
  * successful Rhs evaluation (+inf before any), and that step cut to land on t_stop from t. */

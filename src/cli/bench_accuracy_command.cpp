@@ -4,7 +4,7 @@
 #include <iostream>
 
 #include "commands.hpp"
-#include "sphark/bench_accuracy.hpp"
+#include "bench/accuracy.hpp"
 #include "sphark/run.hpp"
 
 namespace sphark::cli {

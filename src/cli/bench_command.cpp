@@ -3,7 +3,7 @@
 #include <iostream>
 
 #include "commands.hpp"
-#include "sphark/bench.hpp"
+#include "bench/rhs.hpp"
 
 namespace sphark::cli {
 namespace {

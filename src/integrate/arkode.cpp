@@ -19,7 +19,6 @@
 
 #include <arkode/arkode_butcher_erk.h>
 #include <arkode/arkode_erkstep.h>
-#include <nvector/nvector_serial.h>
 
 #include <algorithm>
 #include <cmath>
@@ -28,6 +27,7 @@
 #include <limits>
 
 #include "sphark/integrate/integrator.hpp"
+#include "sphark/rhs.hpp"
 #include "sphark/timestep.hpp"
 
 namespace sphark {
@@ -76,20 +76,17 @@ ARKodeButcherTable midpoint_table() {
 
 class Arkode final : public Integrator {
  public:
-  Arkode(const IntegratorSettings& s, OdeSystem& system, std::span<const double> y0, double t0, ArkodeOptions opt)
-      : Integrator(system, y0, t0), settings_(s) {
+  Arkode(const IntegratorSettings& s, OdeSystem& system, std::span<const double> y0, double t0, ArkodeOptions opt,
+         std::shared_ptr<StateVectors> vectors)
+      : Integrator(system, y0, t0, std::move(vectors)), settings_(s) {
     adaptive_ = s.mode == StepMode::adaptive;
     table_name_ = s.table.empty() ? (adaptive_ ? "ARKODE_HEUN_EULER_2_1_2" : "midpoint") : s.table;
     if (adaptive_ && table_name_ == "midpoint")
       throw std::invalid_argument("integrator.table = \"midpoint\" has no embedded error estimate: use mode = \"fixed\"");
 
-    const auto n = N_VGetLength(y_);
-    cache_y_ = N_VNew_Serial(n, ctx_);
-    cache_f_ = N_VNew_Serial(n, ctx_);
-    last_y_ = N_VNew_Serial(n, ctx_);
-    accepted_ = N_VNew_Serial(n, ctx_);
+    allocate();
 
-    mem_ = ERKStepCreate(&Arkode::callback, t_, y_, ctx_);
+    mem_ = ERKStepCreate(&Arkode::callback, t_, y_.get(), vectors_->context());
     if (!mem_) throw std::runtime_error("ERKStepCreate failed");
     check(ERKStepSetUserData(mem_, this), "ERKStepSetUserData");
 
@@ -111,17 +108,11 @@ class Arkode final : public Integrator {
       check(ERKStepSetFixedStepBounds(mem_, 1.0, 1.0), "ERKStepSetFixedStepBounds");
       // The stability function does not limit the first step: start at the CFL step of y0.
       fill_cache();
-      check(ERKStepSetInitStep(mem_, cfl_step(system_.last_limits(), settings_.courant)), "ERKStepSetInitStep");
+      check(ERKStepSetInitStep(mem_, cfl_step(system_.last_limits(), settings_.courant_number)), "ERKStepSetInitStep");
     }
   }
 
-  ~Arkode() override {
-    ERKStepFree(&mem_);
-    N_VDestroy(cache_y_);
-    N_VDestroy(cache_f_);
-    N_VDestroy(last_y_);
-    N_VDestroy(accepted_);
-  }
+  ~Arkode() override { ERKStepFree(&mem_); }
 
   void step(double t_stop) override {
     if (adaptive_) {
@@ -133,21 +124,19 @@ class Arkode final : public Integrator {
       // f(t^n, y^n): the CFL step now, ERKStep's first stage next (unless ERKStep has
       // just evaluated it itself: then the system's last limits are those of y^n).
       if (!last_call_was_at_current_state()) fill_cache();
-      const double dt = step_towards(t_, t_stop, cfl_step(system_.last_limits(), settings_.courant));
+      const double dt = step_towards(t_, t_stop, cfl_step(system_.last_limits(), settings_.courant_number));
       check(ERKStepSetFixedStep(mem_, dt), "ERKStepSetFixedStep");
       step_end_ = t_ + dt;
     }
     const double t_before = t_;
     double tret = t_;
-    N_VScale(1.0, y_, accepted_);
-    const int flag = ERKStepEvolve(mem_, t_stop, y_, &tret, ARK_ONE_STEP);
+    N_VScale(1.0, y_.get(), accepted_.get());
+    const int flag = ERKStepEvolve(mem_, t_stop, y_.get(), &tret, ARK_ONE_STEP);
     if (flag < 0) {
       // y_ is ERKStep's stage workspace: after a failure it may hold a stage state. Put the
       // last accepted state y(t_) back, so that state() is a real state of the run.
-      N_VScale(1.0, accepted_, y_);
-      const auto* sys = dynamic_cast<const System*>(&system_);
-      throw IntegrationError("ARKODE ERKStep failed: " + flag_name(flag), t_,
-                             counters().steps, sys ? sys->failure() : std::nullopt);
+      N_VScale(1.0, accepted_.get(), y_.get());
+      throw error("ARKODE ERKStep failed: " + flag_name(flag), t_);
     }
     t_ = tret;
     dt_ = t_ - t_before;
@@ -161,19 +150,16 @@ class Arkode final : public Integrator {
   void reinitialize(std::span<const double> y, double t) override {
     const IntegratorCounters before = counters();
     if (replace_state(y, t)) {
-      check(ERKStepResize(mem_, y_, 1.0, t_, nullptr, nullptr), "ERKStepResize");
-      for (N_Vector* v : {&cache_y_, &cache_f_, &last_y_, &accepted_}) {  // every vector of the state's size
-        N_VDestroy(*v);
-        *v = N_VClone(y_);
-      }
+      check(ERKStepResize(mem_, y_.get(), 1.0, t_, nullptr, nullptr), "ERKStepResize");
+      allocate();  // every vector of the state's size
     }
-    check(ERKStepReset(mem_, t_, y_), "ERKStepReset");
+    check(ERKStepReset(mem_, t_, y_.get()), "ERKStepReset");
     cache_valid_ = false;
     last_t_valid_ = false;
     min_cfl_since_ = std::numeric_limits<double>::infinity();
     if (adaptive_) {
       fill_cache();
-      check(ERKStepSetInitStep(mem_, cfl_step(system_.last_limits(), settings_.courant)), "ERKStepSetInitStep");
+      check(ERKStepSetInitStep(mem_, cfl_step(system_.last_limits(), settings_.courant_number)), "ERKStepSetInitStep");
     }
     // ERKStep's counters may restart with the reset: keep ours cumulative.
     const IntegratorCounters after = counters();
@@ -219,7 +205,7 @@ class Arkode final : public Integrator {
   std::string description() const override {
     return "arkode " + std::string(adaptive_ ? "adaptive" : "fixed") + " " + table_name_ +
            (adaptive_ ? " rtol=" + std::to_string(settings_.rtol) + " atol=" + std::to_string(settings_.atol) : "") +
-           " K=" + std::to_string(settings_.courant);
+           " K=" + std::to_string(settings_.courant_number);
   }
 
  private:
@@ -228,10 +214,9 @@ class Arkode final : public Integrator {
   static int callback(sunrealtype t, N_Vector y, N_Vector ydot, void* self_ptr) {
     auto* self = static_cast<Arkode*>(self_ptr);
     if (self->cache_valid_ && t == self->cache_t_ &&
-        std::memcmp(N_VGetArrayPointer(y), N_VGetArrayPointer(self->cache_y_),
-                    sizeof(double) * static_cast<std::size_t>(N_VGetLength(y))) == 0) {
+        std::memcmp(vector_data(y), vector_data(self->cache_y_.get()), sizeof(double) * local_length(y)) == 0) {
       // Kept valid: ERKStep's set-up at the first step asks for f(t0, y0) twice.
-      N_VScale(1.0, self->cache_f_, ydot);
+      N_VScale(1.0, self->cache_f_.get(), ydot);
       return 0;
     }
     return self->evaluate(t, y, ydot);
@@ -246,7 +231,7 @@ class Arkode final : public Integrator {
       // Only a call at the end time of the step can be the evaluation at y^{n+1}: keep a
       // copy of its input to recognise it (fixed mode, see top).
       if (!adaptive_ && t == step_end_) {
-        N_VScale(1.0, y, last_y_);
+        N_VScale(1.0, y, last_y_.get());
         last_t_ = t;
         last_t_valid_ = true;
       }
@@ -256,19 +241,14 @@ class Arkode final : public Integrator {
 
   bool last_call_was_at_current_state() const {
     return last_t_valid_ && last_t_ == t_ &&
-           std::memcmp(N_VGetArrayPointer(last_y_), N_VGetArrayPointer(y_),
-                       sizeof(double) * static_cast<std::size_t>(N_VGetLength(y_))) == 0;
+           std::memcmp(vector_data(last_y_.get()), vector_data(y_.get()), sizeof(double) * local_length(y_.get())) == 0;
   }
 
   // Evaluate f(t_, y_) into the cache (the CFL limits of y_ are then the system's last ones).
   void fill_cache() {
-    N_VScale(1.0, y_, cache_y_);
-    const int flag = evaluate(t_, cache_y_, cache_f_);
-    if (flag != 0) {
-      const auto* sys = dynamic_cast<const System*>(&system_);
-      throw IntegrationError(flag > 0 ? "non-physical state" : "Rhs failed", t_, counters().steps,
-                             sys ? sys->failure() : std::nullopt);
-    }
+    N_VScale(1.0, y_.get(), cache_y_.get());
+    const int flag = evaluate(t_, cache_y_.get(), cache_f_.get());
+    if (flag != 0) throw error(flag > 0 ? "non-physical state" : "Rhs failed", t_);
     cache_t_ = t_;
     cache_valid_ = true;
   }
@@ -279,11 +259,18 @@ class Arkode final : public Integrator {
     auto* self = static_cast<Arkode*>(self_ptr);
     const double dt = self->min_cfl_since_;
     self->min_cfl_since_ = std::numeric_limits<double>::infinity();
-    *h_stab = std::isfinite(dt) ? self->settings_.courant * dt / cfl_fraction : 0.0;  // ≤ 0: no limit
+    *h_stab = std::isfinite(dt) ? self->settings_.courant_number * dt / cfl_fraction : 0.0;  // ≤ 0: no limit
     return 0;
   }
 
   static int no_op_postprocess(sunrealtype, N_Vector, void*) { return 0; }
+
+  void allocate() {
+    cache_y_ = make_vector();
+    cache_f_ = make_vector();
+    last_y_ = make_vector();
+    accepted_ = make_vector();
+  }
 
   void check(int flag, const char* what) const {
     if (flag != ARK_SUCCESS)
@@ -294,11 +281,11 @@ class Arkode final : public Integrator {
   bool adaptive_ = false;
   std::string table_name_;
   void* mem_ = nullptr;
-  N_Vector cache_y_ = nullptr, cache_f_ = nullptr;
+  Vector cache_y_, cache_f_;
   double cache_t_ = 0.0;
   bool cache_valid_ = false;
-  N_Vector last_y_ = nullptr;  // input of the last evaluation at t == step_end_
-  N_Vector accepted_ = nullptr;  // y(t_) before the step in progress (restored on failure)
+  Vector last_y_;    // input of the last evaluation at t == step_end_
+  Vector accepted_;  // y(t_) before the step in progress (restored on failure)
   double last_t_ = 0.0;
   bool last_t_valid_ = false;
   double step_end_ = std::numeric_limits<double>::quiet_NaN();
@@ -311,8 +298,9 @@ class Arkode final : public Integrator {
 }  // namespace
 
 std::unique_ptr<Integrator> make_arkode(const IntegratorSettings& settings, OdeSystem& system,
-                                        std::span<const double> y0, double t0, ArkodeOptions options) {
-  return std::make_unique<Arkode>(settings, system, y0, t0, options);
+                                        std::span<const double> y0, double t0, ArkodeOptions options,
+                                        std::shared_ptr<StateVectors> vectors) {
+  return std::make_unique<Arkode>(settings, system, y0, t0, options, std::move(vectors));
 }
 
 }  // namespace sphark

@@ -11,7 +11,6 @@
 // Counters: a step whose size equals the cap (to 1e-10 relative) counts as stability-limited,
 // any other as accuracy-limited (CVODE does not report this itself).
 #include <cvode/cvode.h>
-#include <nvector/nvector_serial.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
 #include <algorithm>
@@ -21,6 +20,7 @@
 #include <string>
 
 #include "sphark/integrate/integrator.hpp"
+#include "sphark/rhs.hpp"
 #include "sphark/timestep.hpp"
 
 namespace sphark {
@@ -35,17 +35,17 @@ std::string cv_flag_name(int flag) {
 
 class Cvode final : public Integrator {
  public:
-  Cvode(const IntegratorSettings& s, OdeSystem& system, std::span<const double> y0, double t0)
-      : Integrator(system, y0, t0), settings_(s) {
+  Cvode(const IntegratorSettings& s, OdeSystem& system, std::span<const double> y0, double t0,
+        std::shared_ptr<StateVectors> vectors)
+      : Integrator(system, y0, t0, std::move(vectors)), settings_(s) {
     create();
   }
   ~Cvode() override { destroy(); }
 
   void step(double t_stop) override {
     if (!limits_current_) evaluate_current();
-    const double cap = cfl_step(system_.last_limits(), settings_.courant);
-    if (!(cap > 0.0) || !std::isfinite(cap))
-      throw IntegrationError("CFL step is not a positive finite number", t_, counters().steps, failure());
+    const double cap = cfl_step(system_.last_limits(), settings_.courant_number);
+    if (!(cap > 0.0) || !std::isfinite(cap)) throw error("CFL step is not a positive finite number", t_);
     check(CVodeSetMaxStep(mem_, cap), "CVodeSetMaxStep");
     if (t_stop != t_stop_) {
       check(CVodeSetStopTime(mem_, t_stop), "CVodeSetStopTime");
@@ -54,10 +54,9 @@ class Cvode final : public Integrator {
     const double t_before = t_;
     double tret = t_;
     last_error_.clear();
-    const int flag = CVode(mem_, t_stop, y_, &tret, CV_ONE_STEP);
+    const int flag = CVode(mem_, t_stop, y_.get(), &tret, CV_ONE_STEP);
     if (flag < 0)
-      throw IntegrationError("CVODE failed: " + cv_flag_name(flag) + (last_error_.empty() ? "" : " (" + last_error_ + ")"),
-                             t_, counters().steps, failure());
+      throw error("CVODE failed: " + cv_flag_name(flag) + (last_error_.empty() ? "" : " (" + last_error_ + ")"), t_);
     t_ = tret;
     dt_ = t_ - t_before;
     double h_used = 0.0;
@@ -77,7 +76,7 @@ class Cvode final : public Integrator {
       offset_.rejected = before.rejected;
       offset_.rhs_calls = before.rhs_calls;
     } else {
-      check(CVodeReInit(mem_, t_, y_), "CVodeReInit");  // counters restart at zero
+      check(CVodeReInit(mem_, t_, y_.get()), "CVodeReInit");  // counters restart at zero
       offset_.steps = before.steps;
       offset_.rejected = before.rejected;
       offset_.rhs_calls = before.rhs_calls;
@@ -105,18 +104,18 @@ class Cvode final : public Integrator {
 
   std::string description() const override {
     return "cvode adams (fixed-point) rtol=" + std::to_string(settings_.rtol) + " atol=" + std::to_string(settings_.atol) +
-           " K=" + std::to_string(settings_.courant);
+           " K=" + std::to_string(settings_.courant_number);
   }
 
  private:
   void create() {
-    mem_ = CVodeCreate(CV_ADAMS, ctx_);
+    mem_ = CVodeCreate(CV_ADAMS, vectors_->context());
     if (!mem_) throw std::runtime_error("CVodeCreate failed");
     check(CVodeSetErrHandlerFn(mem_, &Cvode::error_handler, this), "CVodeSetErrHandlerFn");
-    check(CVodeInit(mem_, &Cvode::callback, t_, y_), "CVodeInit");
+    check(CVodeInit(mem_, &Cvode::callback, t_, y_.get()), "CVodeInit");
     check(CVodeSetUserData(mem_, this), "CVodeSetUserData");
     check(CVodeSStolerances(mem_, settings_.rtol, settings_.atol), "CVodeSStolerances");
-    nls_ = SUNNonlinSol_FixedPoint(y_, 0, ctx_);
+    nls_ = SUNNonlinSol_FixedPoint(y_.get(), 0, vectors_->context());
     if (!nls_) throw std::runtime_error("SUNNonlinSol_FixedPoint failed");
     check(CVodeSetNonlinearSolver(mem_, nls_), "CVodeSetNonlinearSolver");
     check(CVodeSetMaxNumSteps(mem_, std::max(1L, settings_.max_steps)), "CVodeSetMaxNumSteps");
@@ -145,19 +144,12 @@ class Cvode final : public Integrator {
 
   // f(t_, y_) once, for the CFL cap of the first step after (re)initialisation.
   void evaluate_current() {
-    N_Vector f = N_VClone(y_);
-    const int flag = rhs(t_, y_, f, &system_);
-    N_VDestroy(f);
+    const Vector f = make_vector();
+    const int flag = rhs(t_, y_.get(), f.get(), &system_);
     ++extra_calls_;
-    if (flag != 0)
-      throw IntegrationError(flag > 0 ? "non-physical state" : "Rhs failed", t_, counters().steps, failure());
+    if (flag != 0) throw error(flag > 0 ? "non-physical state" : "Rhs failed", t_);
     ++evaluations_;
     limits_current_ = true;
-  }
-
-  std::optional<RhsFailure> failure() const {
-    const auto* sys = dynamic_cast<const System*>(&system_);
-    return sys ? sys->failure() : std::nullopt;
   }
 
   static void error_handler(int, const char*, const char*, char* msg, void* self_ptr) {
@@ -182,8 +174,8 @@ class Cvode final : public Integrator {
 }  // namespace
 
 std::unique_ptr<Integrator> make_cvode(const IntegratorSettings& settings, OdeSystem& system,
-                                       std::span<const double> y0, double t0) {
-  return std::make_unique<Cvode>(settings, system, y0, t0);
+                                       std::span<const double> y0, double t0, std::shared_ptr<StateVectors> vectors) {
+  return std::make_unique<Cvode>(settings, system, y0, t0, std::move(vectors));
 }
 
 }  // namespace sphark

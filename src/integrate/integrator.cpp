@@ -1,57 +1,49 @@
 #include "sphark/integrate/integrator.hpp"
 
-#include <nvector/nvector_serial.h>
-
 #include <algorithm>
 
 namespace sphark {
 
-SundialsContext::SundialsContext() {
-  if (SUNContext_Create(nullptr, &ctx_) != 0) throw std::runtime_error("SUNContext_Create failed");
+namespace {
+std::shared_ptr<StateVectors> vectors_for(const OdeSystem& system, std::shared_ptr<StateVectors> v) {
+  return v ? std::move(v) : std::make_shared<StateVectors>(system.threads());
 }
-SundialsContext::~SundialsContext() { SUNContext_Free(&ctx_); }
+}  // namespace
 
-Integrator::Integrator(OdeSystem& system, std::span<const double> y0, double t0) : system_(system), t_(t0) {
+Integrator::Integrator(OdeSystem& system, std::span<const double> y0, double t0, std::shared_ptr<StateVectors> vectors)
+    : system_(system), vectors_(vectors_for(system, std::move(vectors))), t_(t0) {
   if (y0.size() != system.state_size())
     throw std::invalid_argument("initial state has " + std::to_string(y0.size()) + " values, the system " +
                                 std::to_string(system.state_size()));
-  y_ = N_VNew_Serial(static_cast<sunindextype>(y0.size()), ctx_);
-  if (!y_) throw std::runtime_error("N_VNew_Serial failed");
-  std::copy(y0.begin(), y0.end(), N_VGetArrayPointer(y_));
+  y_ = vectors_->make(y0);
 }
 
-Integrator::~Integrator() { N_VDestroy(y_); }
+Integrator::~Integrator() = default;
 
 bool Integrator::replace_state(std::span<const double> y, double t) {
   if (y.size() != system_.state_size())
     throw std::invalid_argument("reinitialize: the state has " + std::to_string(y.size()) + " values, the system " +
                                 std::to_string(system_.state_size()));
-  const bool resized = static_cast<std::size_t>(N_VGetLength(y_)) != y.size();
-  if (resized) {
-    N_Vector v = N_VNew_Serial(static_cast<sunindextype>(y.size()), ctx_);
-    if (!v) throw std::runtime_error("N_VNew_Serial failed");
-    N_VDestroy(y_);
-    y_ = v;
-  }
-  std::copy(y.begin(), y.end(), N_VGetArrayPointer(y_));
+  const bool resized = local_length(y_.get()) != y.size();
+  if (resized) y_ = vectors_->make(y);
+  else std::copy(y.begin(), y.end(), vector_data(y_.get()));
   t_ = t;
   dt_ = 0.0;
   return resized;
 }
 
-std::span<const double> Integrator::state() const {
-  return {N_VGetArrayPointer(y_), static_cast<std::size_t>(N_VGetLength(y_))};
-}
+std::span<const double> Integrator::state() const { return values(y_.get()); }
 
 std::unique_ptr<Integrator> make_rk2(const IntegratorSettings& settings, OdeSystem& system,
-                                     std::span<const double> y0, double t0);
+                                     std::span<const double> y0, double t0, std::shared_ptr<StateVectors> vectors);
 
 std::unique_ptr<Integrator> make_integrator(const IntegratorSettings& settings, OdeSystem& system,
-                                            std::span<const double> y0, double t0) {
+                                            std::span<const double> y0, double t0,
+                                            std::shared_ptr<StateVectors> vectors) {
   switch (settings.method) {
-    case IntegratorMethod::rk2: return make_rk2(settings, system, y0, t0);
-    case IntegratorMethod::arkode: return make_arkode(settings, system, y0, t0, ArkodeOptions{});
-    case IntegratorMethod::cvode: return make_cvode(settings, system, y0, t0);
+    case IntegratorMethod::rk2: return make_rk2(settings, system, y0, t0, std::move(vectors));
+    case IntegratorMethod::arkode: return make_arkode(settings, system, y0, t0, ArkodeOptions{}, std::move(vectors));
+    case IntegratorMethod::cvode: return make_cvode(settings, system, y0, t0, std::move(vectors));
   }
   throw std::invalid_argument("unknown integrator method");
 }

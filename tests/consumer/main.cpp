@@ -1,7 +1,7 @@
 // A solver of its own that integrates a sphark scene with ITS OWN SUNDIALS integrator:
 // ARKODE's ARKStep (not the ERKStep sphark uses inside) with an explicit-midpoint Butcher
 // table, fixed steps chosen by sphark's CFL limit (22)–(24), on the public Rhs entry point
-// sphark::rhs with a sphark::System* as user data. It writes snapshots at the case's output
+// sphark::rhs with a sphark::SphSystem* as user data. It writes snapshots at the case's output
 // times in sphark's format, so that its output can be compared with `sphark run`.
 //
 //   consumer CASE OUTPUT.h5 [KEY=VALUE ...]
@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
     const std::vector<std::string> sets(argv + 3, argv + argc);
     const sphark::Scene scene = sphark::load_scene(argv[1], sets);
     sphark::InitialConditions ic = sphark::make_initial_conditions(scene);
-    auto system = sphark::make_system(ic.parameters, ic.constants);
+    auto system = sphark::make_scene_system(scene, ic);  // the scene with its boundaries
     void* user_data = static_cast<sphark::OdeSystem*>(system.get());
 
     SUNContext ctx = nullptr;
@@ -65,7 +65,7 @@ int main(int argc, char** argv) {
           std::cerr << "consumer: non-physical state at t = " << t << "\n";
           return 1;
         }
-        const double dt = sphark::step_towards(t, t_out, sphark::cfl_step(system->last_limits(), scene.integrator.courant));
+        const double dt = sphark::step_towards(t, t_out, sphark::cfl_step(system->last_limits(), scene.integrator.courant_number));
         ARKStepSetFixedStep(mem, dt);
         double tret = t;
         const int flag = ARKStepEvolve(mem, t_out, y, &tret, ARK_ONE_STEP);

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "sphark/analysis/riemann.hpp"
+#include "sphark/eos.hpp"
 #include "sphark/scene.hpp"
 #include "sphark/state.hpp"
 
@@ -15,6 +16,7 @@ struct ShockTube {
   PrimitiveState left, right;  // velocity: the x component
   double x0 = 0.0;
   double gamma = 0.0;
+  EquationOfState eos;  // the ideal gas of the case
   RiemannSolution solution;
 };
 
@@ -26,7 +28,7 @@ ShockTube shock_tube_of(const Scene& scene);
 std::pair<double, double> default_window(const Scene& scene, double x0);
 
 // L1 errors (riemann.hpp) of a state in StateLayout order at time t, over the particles with
-// window_min <= x <= window_max; p from (10) with the tube's γ.
+// window_min <= x <= window_max (every particle of the layout: pass the gas only); p from (10).
 L1Errors l1_errors_of_state(const ShockTube& tube, const StateLayout& layout, std::span<const double> state,
                             double t, double window_min, double window_max);
 

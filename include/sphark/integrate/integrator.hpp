@@ -3,9 +3,6 @@
 // (22)–(24) and the same output schedule.
 #pragma once
 
-#include <sundials/sundials_context.h>
-#include <sundials/sundials_nvector.h>
-
 #include <memory>
 #include <optional>
 #include <span>
@@ -13,7 +10,8 @@
 #include <string>
 #include <vector>
 
-#include "sphark/rhs.hpp"
+#include "sphark/integrate/ode_system.hpp"
+#include "sphark/integrate/vectors.hpp"
 #include "sphark/scene.hpp"
 
 namespace sphark {
@@ -37,19 +35,6 @@ struct IntegrationError : std::runtime_error {
   std::optional<RhsFailure> rhs_failure;
 };
 
-// Owns a SUNContext (SUNDIALS ≥ 6 needs one for every vector and solver).
-class SundialsContext {
- public:
-  SundialsContext();
-  ~SundialsContext();
-  SundialsContext(const SundialsContext&) = delete;
-  SundialsContext& operator=(const SundialsContext&) = delete;
-  operator SUNContext() const { return ctx_; }
-
- private:
-  SUNContext ctx_ = nullptr;
-};
-
 class Integrator {
  public:
   virtual ~Integrator();
@@ -71,23 +56,33 @@ class Integrator {
   // The current state y(time()), StateLayout order.
   std::span<const double> state() const;
   const OdeSystem& system() const { return system_; }
+  const StateVectors& vectors() const { return *vectors_; }
 
  protected:
-  Integrator(OdeSystem& system, std::span<const double> y0, double t0);
+  Integrator(OdeSystem& system, std::span<const double> y0, double t0, std::shared_ptr<StateVectors> vectors);
   // For reinitialize(): y_ holds y (a new vector when the size changed), t_ = t.
   // Returns true if the size changed. Throws std::invalid_argument if y.size() is not
   // system().state_size().
   bool replace_state(std::span<const double> y, double t);
+  // A new vector of the state's current size.
+  Vector make_vector() const { return vectors_->make(local_length(y_.get())); }
+  // The error of a step the system refused or SUNDIALS failed, at time t.
+  IntegrationError error(const std::string& what, double t) const {
+    return IntegrationError(what, t, counters().steps, system_.failure());
+  }
   OdeSystem& system_;
-  SundialsContext ctx_;
-  N_Vector y_ = nullptr;  // owned
+  std::shared_ptr<StateVectors> vectors_;  // the run's context and vector factory
+  Vector y_;
   double t_ = 0.0;
   double dt_ = 0.0;
 };
 
-// The integrator of the scene's [integrator] settings on `system`, starting at (t0, y0).
+// The integrator of the scene's [integrator] settings on `system`, starting at (t0, y0), with
+// the vectors (and SUNDIALS context) of `vectors` — a new StateVectors on the system's threads
+// if null.
 std::unique_ptr<Integrator> make_integrator(const IntegratorSettings& settings, OdeSystem& system,
-                                            std::span<const double> y0, double t0 = 0.0);
+                                            std::span<const double> y0, double t0 = 0.0,
+                                            std::shared_ptr<StateVectors> vectors = nullptr);
 
 // Options that exist for tests: the SUNDIALS 6.4 FSAL workaround can be switched off to
 // show the defect it corrects.
@@ -95,12 +90,14 @@ struct ArkodeOptions {
   bool fsal_workaround = true;
 };
 std::unique_ptr<Integrator> make_arkode(const IntegratorSettings& settings, OdeSystem& system,
-                                        std::span<const double> y0, double t0, ArkodeOptions options);
+                                        std::span<const double> y0, double t0, ArkodeOptions options,
+                                        std::shared_ptr<StateVectors> vectors = nullptr);
 
 // CVODE Adams (non-stiff, fixed-point iteration), rtol/atol of the settings, the CFL step
 // (22)–(24) as CVodeSetMaxStep before every step (src/integrate/cvode.cpp).
 std::unique_ptr<Integrator> make_cvode(const IntegratorSettings& settings, OdeSystem& system,
-                                       std::span<const double> y0, double t0);
+                                       std::span<const double> y0, double t0,
+                                       std::shared_ptr<StateVectors> vectors = nullptr);
 
 // Valid ERK table names (SUNDIALS names plus "midpoint").
 const std::vector<std::string>& erk_table_names();

@@ -28,9 +28,10 @@
 #include <sstream>
 
 #include "sphark/analysis/shock_tube.hpp"
-#include "sphark/bench_accuracy.hpp"
+#include "accuracy.hpp"
 #include "sphark/config.hpp"
 #include "sphark/setup.hpp"
+#include "sphark/simulation.hpp"
 
 namespace sphark::bench {
 namespace {
@@ -45,7 +46,7 @@ std::string fmt(double v, int digits = 6) {
 
 IntegratorSettings fixed_method(const std::string& name, double K) {
   IntegratorSettings s;
-  s.courant = K;
+  s.courant_number = K;
   if (name == "rk2") {
     s.method = IntegratorMethod::rk2;
   } else {
@@ -63,7 +64,7 @@ IntegratorSettings adaptive_method(IntegratorMethod m, const std::string& table,
   s.table = table;
   s.rtol = rtol;
   s.atol = rtol * 1e-2;
-  s.courant = K;
+  s.courant_number = K;
   return s;
 }
 
@@ -73,7 +74,7 @@ std::string describe(const IntegratorSettings& s) {
   else if (s.method == IntegratorMethod::cvode) o << "cvode rtol=" << s.rtol;
   else if (s.mode == StepMode::fixed) o << "arkode fixed " << s.table;
   else o << "arkode adaptive " << s.table << " rtol=" << s.rtol;
-  o << " K=" << s.courant;
+  o << " K=" << s.courant_number;
   return o.str();
 }
 
@@ -94,7 +95,7 @@ StabilityResult row(const std::string& part, const std::string& label, const Int
   o.part = part;
   o.label = label;
   o.setting = describe(s);
-  o.courant = s.courant;
+  o.courant = s.courant_number;
   o.completed = !r.failed;
   o.error = r.error;
   o.end_time = r.time;
@@ -120,12 +121,12 @@ void report(std::ostream* log, const StabilityResult& r) {
 // Azimuthally averaged density about the origin of a 2D state, in bins of width dr.
 std::vector<double> radial_density(const CaseRun& r, const std::array<double, 2>& c, double dr, std::size_t bins) {
   std::vector<double> sum(bins, 0.0), count(bins, 0.0);
-  const auto& l = r.layout;
-  for (std::size_t i = 0; i < l.n; ++i) {
-    const double x = r.state[l.position() + 2 * i] - c[0], y = r.state[l.position() + 2 * i + 1] - c[1];
+  const ConstStateView v(r.state.data(), r.layout);
+  for (std::size_t i = 0; i < v.count(); ++i) {
+    const double x = v.x(i, 0) - c[0], y = v.x(i, 1) - c[1];
     const auto b = static_cast<std::size_t>(std::sqrt(x * x + y * y) / dr);
     if (b >= bins) continue;
-    sum[b] += r.state[l.density() + i];
+    sum[b] += v.rho(i);
     count[b] += 1.0;
   }
   for (std::size_t b = 0; b < bins; ++b) sum[b] = count[b] > 0 ? sum[b] / count[b] : nan;
@@ -289,13 +290,13 @@ std::vector<StabilityResult> run_stability(const StabilityOptions& o) {
                                       0.5 * (base.domain_min[1] + base.domain_max[1])};
         double sum = 0.0, centre_min = std::numeric_limits<double>::infinity();
         std::size_t count = 0;
-        const auto& l = r.layout;
-        for (std::size_t i = 0; i < l.n; ++i) {
-          const double x = r.state[l.position() + 2 * i] - c[0], y = r.state[l.position() + 2 * i + 1] - c[1];
+        const ConstStateView v(r.state.data(), r.layout);
+        for (std::size_t i = 0; i < v.count(); ++i) {
+          const double x = v.x(i, 0) - c[0], y = v.x(i, 1) - c[1];
           const double rad = std::sqrt(x * x + y * y);
-          if (rad < 0.25 * Rs) centre_min = std::min(centre_min, r.state[l.density() + i]);
+          if (rad < 0.25 * Rs) centre_min = std::min(centre_min, v.rho(i));
           if (rad < 0.25 * Rs || rad > 0.75 * Rs) continue;
-          sum += r.state[l.density() + i];
+          sum += v.rho(i);
           ++count;
         }
         res.measured = count ? sum / double(count) : nan;
@@ -313,42 +314,22 @@ std::vector<StabilityResult> run_stability(const StabilityOptions& o) {
     const Scene base = load_scene(path("sound_wave_1d.toml"));
     for (const auto& s : surveyed(path("sound_wave_1d.toml"))) {
       using Clock = std::chrono::steady_clock;
-      const auto ic = make_initial_conditions(base);
-      auto sys = make_system(ic.parameters, ic.constants);
-      sys->set_threads(1);
-      auto energy = [&](std::span<const double> y) {
-        const auto& l = sys->layout();
-        double e = 0.0;
-        for (std::size_t i = 0; i < l.n; ++i)
-          e += ic.constants.mass[i] * (0.5 * y[l.velocity() + i] * y[l.velocity() + i] + y[l.energy() + i]);
-        return e;
-      };
-      CaseRun r;
-      r.layout = sys->layout();
+      Scene scene = base;
+      scene.integrator = s;
+      Simulation sim(scene, 1);
+      const double e0 = totals(sim.system(), sim.state()).energy;
       const auto t0 = Clock::now();
-      auto in = make_integrator(s, *sys, ic.state);
-      const double e0 = energy(in->state());
+      std::optional<std::string> failure;
       try {
-        while (in->counters().steps < o.long_steps) in->step(1e30);
+        while (sim.integrator().counters().steps < o.long_steps) sim.step(1e30);
       } catch (const IntegrationError& e) {
-        r.failed = true;
-        r.error = "integration stopped at t = " + fmt(e.time, 10) + ", step " + std::to_string(e.step) + ": " + e.what() +
-                  (e.rhs_failure ? " (particle id " + std::to_string(e.rhs_failure->particle_id) + ": " +
-                                       e.rhs_failure->reason + ")"
-                                 : "");
+        failure = describe_failure(e, 0);
       }
-      r.wall_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-      r.time = in->time();
-      r.counters = in->counters();
-      r.state.assign(in->state().begin(), in->state().end());
-      if (!r.failed && !physical_state(r)) {
-        r.failed = true;
-        r.error = "non-physical final state";
-      }
+      const CaseRun r = finish_case(sim, std::chrono::duration<double>(Clock::now() - t0).count(), failure);
       StabilityResult res = row("long", "energy drift", s, r);
       res.expected = 0.0;
       if (!r.failed) {
-        res.measured = (energy(in->state()) - e0) / e0;
+        res.measured = (totals(sim.system(), sim.state()).energy - e0) / e0;
         res.relative_error = res.measured;
         res.pass = std::abs(res.measured) < 1e-3;
         res.note = std::to_string(r.counters.steps) + " steps to t=" + fmt(r.time, 5);

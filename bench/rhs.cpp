@@ -1,4 +1,4 @@
-#include "sphark/bench.hpp"
+#include "rhs.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -8,8 +8,9 @@
 #include <random>
 #include <sstream>
 
-#include "sphark/neighbours.hpp"
-#include "sphark/rhs.hpp"
+#include "sphark/hydro/system.hpp"
+#include "sphark/neighbours/cell_list.hpp"
+#include "sphark/state.hpp"
 
 namespace sphark::bench {
 namespace {
@@ -17,8 +18,8 @@ namespace {
 template <int D>
 std::size_t count_pairs(const std::vector<double>& pos, const PhysicsParameters& p) {
   CellList<D> cl;
-  const double support = 2.0 * p.h;
-  cl.configure(p.periodic, p.domain_min, p.domain_max, support);
+  const double support = p.support_radius();
+  cl.configure(p.wraps, p.domain_min, p.domain_max, support);
   cl.build(pos.data(), pos.size() / D);
   std::size_t pairs = 0;
   for_each_pair(cl, support, [&](std::size_t i, std::size_t j, double) { pairs += i != j; });
@@ -62,7 +63,8 @@ RhsResult run_rhs(const RhsCase& c) {
 
   PhysicsParameters p;
   p.dimension = D;
-  p.gamma = 5.0 / 3.0;
+  p.eos = EquationOfState::ideal_gas(5.0 / 3.0);
+  p.kernel = c.kernel;
   p.h = c.h_factor * dx;
   p.viscosity.enabled = c.viscosity;
   if (c.external) {
@@ -70,27 +72,28 @@ RhsResult run_rhs(const RhsCase& c) {
     p.external.uniform = {0.1, 0.1, 0.1};
   }
   for (int d = 0; d < D; ++d) {
-    p.periodic[d] = c.periodic;
+    p.wraps[d] = c.periodic;
     p.domain_min[d] = 0.0;
     p.domain_max[d] = 1.0;
   }
   ParticleConstants pc;
   pc.mass.assign(n, std::pow(dx, D));
   pc.id.resize(n);
-  StateLayout l{D, n, 0};
+  const StateLayout l{D, n, 0};
   std::vector<double> y(l.size()), ydot(l.size());
+  const StateView v(y.data(), l);
   std::mt19937_64 rng(2024);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   for (std::size_t i = 0; i < n; ++i) {
     pc.id[i] = static_cast<std::int64_t>(i);
     std::size_t rest = i;
     for (int d = 0; d < D; ++d) {
-      y[l.position() + i * D + d] = (double(rest % per_axis) + 0.5 + 0.1 * u(rng)) * dx;
+      v.x(i, d) = (double(rest % per_axis) + 0.5 + 0.1 * u(rng)) * dx;
       rest /= per_axis;
-      y[l.velocity() + i * D + d] = 0.1 * u(rng);
+      v.u(i, d) = 0.1 * u(rng);
     }
-    y[l.density() + i] = 1.0 + 0.05 * u(rng);
-    y[l.energy() + i] = 1.5;
+    v.rho(i) = 1.0 + 0.05 * u(rng);
+    v.e(i) = 1.5;
   }
   std::vector<double> pos(y.begin(), y.begin() + D * n);
   const std::size_t pairs = D == 1 ? count_pairs<1>(pos, p) : D == 2 ? count_pairs<2>(pos, p) : count_pairs<3>(pos, p);
@@ -101,14 +104,14 @@ RhsResult run_rhs(const RhsCase& c) {
   // Warm-up: allocates scratch, touches pages, settles the cell list.
   sys->evaluate(0.0, y.data(), ydot.data());
   sys->evaluate(0.0, y.data(), ydot.data());
-  sys->reset_profile();
+  sys->reset_timings();
   int repeats = c.repeats;
   if (repeats <= 0) {
     const auto t0 = std::chrono::steady_clock::now();
     sys->evaluate(0.0, y.data(), ydot.data());
     const double one = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     repeats = std::clamp(static_cast<int>(1.0 / std::max(one, 1e-9)), 5, 200);
-    sys->reset_profile();
+    sys->reset_timings();
   }
   std::vector<double> times;
   for (int r = 0; r < repeats; ++r) {
@@ -125,27 +128,29 @@ RhsResult run_rhs(const RhsCase& c) {
   r.median_seconds = times[times.size() / 2];
   r.ns_per_particle = 1e9 * r.median_seconds / double(n);
   r.pairs_per_second = double(pairs) / r.median_seconds;
-  const auto prof = sys->profile();
+  const RhsTimings prof = sys->timings();
   r.build_fraction = prof.build_seconds / prof.total_seconds;
   r.pair_fraction = prof.pair_seconds / prof.total_seconds;
+  r.scatter_fraction = prof.scatter_seconds / prof.total_seconds;
   const std::size_t peak = peak_rss_bytes();
   r.peak_rss_per_particle = double(peak > rss0 ? peak - rss0 : 0) / double(n);
   return r;
 }
 
 std::string csv_header() {
-  return "label,dimension,particles,threads,viscosity,periodic,external,h_factor,mean_neighbours,median_s,"
-         "ns_per_particle,pairs_per_s,pairs_per_s_per_core,build_fraction,pair_fraction,"
+  return "label,dimension,kernel,particles,threads,viscosity,periodic,external,h_factor,mean_neighbours,median_s,"
+         "ns_per_particle,pairs_per_s,pairs_per_s_per_core,build_fraction,pair_fraction,scatter_fraction,"
          "peak_rss_bytes_per_particle,relative_to_lean,repeats";
 }
 
 std::string csv_row(const RhsResult& r) {
   std::ostringstream o;
-  o << r.config.label << ',' << r.config.dimension << ',' << r.particles << ',' << r.config.threads << ','
-    << r.config.viscosity << ',' << r.config.periodic << ',' << r.config.external << ',' << r.config.h_factor << ','
-    << r.mean_neighbours << ',' << r.median_seconds << ',' << r.ns_per_particle << ',' << r.pairs_per_second << ','
-    << r.pairs_per_second / r.config.threads << ',' << r.build_fraction << ',' << r.pair_fraction << ','
-    << r.peak_rss_per_particle << ',' << r.relative_to_lean << ',' << r.repeats;
+  o << r.config.label << ',' << r.config.dimension << ',' << kernel_info(r.config.kernel).name << ',' << r.particles
+    << ',' << r.config.threads << ',' << r.config.viscosity << ',' << r.config.periodic << ',' << r.config.external
+    << ',' << r.config.h_factor << ',' << r.mean_neighbours << ',' << r.median_seconds << ',' << r.ns_per_particle << ','
+    << r.pairs_per_second << ',' << r.pairs_per_second / r.config.threads << ',' << r.build_fraction << ','
+    << r.pair_fraction << ',' << r.scatter_fraction << ',' << r.peak_rss_per_particle << ',' << r.relative_to_lean << ','
+    << r.repeats;
   return o.str();
 }
 
@@ -154,7 +159,8 @@ std::string json(const std::vector<RhsResult>& rs) {
   o << "[\n";
   for (std::size_t i = 0; i < rs.size(); ++i) {
     const auto& r = rs[i];
-    o << "  {\"label\": \"" << r.config.label << "\", \"dimension\": " << r.config.dimension << ", \"particles\": " << r.particles
+    o << "  {\"label\": \"" << r.config.label << "\", \"dimension\": " << r.config.dimension << ", \"kernel\": \""
+      << kernel_info(r.config.kernel).name << "\", \"particles\": " << r.particles
       << ", \"threads\": " << r.config.threads << ", \"viscosity\": " << (r.config.viscosity ? "true" : "false")
       << ", \"periodic\": " << (r.config.periodic ? "true" : "false")
       << ", \"external\": " << (r.config.external ? "true" : "false") << ", \"h_factor\": " << r.config.h_factor
@@ -162,6 +168,7 @@ std::string json(const std::vector<RhsResult>& rs) {
       << ", \"ns_per_particle\": " << r.ns_per_particle << ", \"pairs_per_s\": " << r.pairs_per_second
       << ", \"pairs_per_s_per_core\": " << r.pairs_per_second / r.config.threads
       << ", \"build_fraction\": " << r.build_fraction << ", \"pair_fraction\": " << r.pair_fraction
+      << ", \"scatter_fraction\": " << r.scatter_fraction
       << ", \"peak_rss_bytes_per_particle\": " << r.peak_rss_per_particle
       << ", \"relative_to_lean\": " << r.relative_to_lean
       << ", \"repeats\": " << r.repeats << "}" << (i + 1 < rs.size() ? "," : "") << "\n";

@@ -1,5 +1,5 @@
 // `sphark bench accuracy`: work–precision of the integrators on a shock tube (bench_accuracy.hpp).
-#include "sphark/bench_accuracy.hpp"
+#include "accuracy.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -11,6 +11,7 @@
 #include "sphark/analysis/shock_tube.hpp"
 #include "sphark/config.hpp"
 #include "sphark/setup.hpp"
+#include "sphark/simulation.hpp"
 
 namespace sphark::bench {
 
@@ -56,44 +57,38 @@ std::vector<IntegratorSetting> default_accuracy_settings() {
   return out;
 }
 
-CaseRun run_case(const Scene& scene, int threads) {
-  using Clock = std::chrono::steady_clock;
+CaseRun finish_case(const Simulation& sim, double wall_seconds, std::optional<std::string> failure) {
   CaseRun r;
-  const auto ic = make_initial_conditions(scene);
-  auto sys = make_system(ic.parameters, ic.constants);
-  sys->set_threads(threads);
-  r.mass = ic.constants.mass;
-  r.layout = sys->layout();
-  r.h = sys->h();
-  r.spacing = ic.spacing;
-  const auto t0 = Clock::now();
-  auto in = make_integrator(scene.integrator, *sys, ic.state, 0.0);
-  const double t_end = scene.end_time();
-  try {
-    while (in->time() < t_end) {
-      if (in->counters().steps >= scene.integrator.max_steps)
-        throw IntegrationError("integrator.max_steps = " + std::to_string(scene.integrator.max_steps) + " reached",
-                               in->time(), in->counters().steps, std::nullopt);
-      in->step(t_end);
-    }
-  } catch (const IntegrationError& e) {
-    std::ostringstream msg;
-    msg << "integration stopped at t = " << std::setprecision(10) << e.time << ", step " << e.step << ": " << e.what();
-    if (e.rhs_failure)
-      msg << " (particle id " << e.rhs_failure->particle_id << ": " << e.rhs_failure->reason << " at t = "
-          << e.rhs_failure->time << ")";
-    r.failed = true;
-    r.error = msg.str();
-  }
-  r.wall_seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-  r.time = in->time();
-  r.counters = in->counters();
-  r.state.assign(in->state().begin(), in->state().end());
+  const SphSystem& sys = sim.system();
+  r.failed = failure.has_value();
+  r.error = failure.value_or("");
+  r.wall_seconds = wall_seconds;
+  r.time = sim.time();
+  r.counters = sim.integrator().counters();
+  r.state = gas_state(sys, sim.state());
+  r.layout = StateLayout{sys.layout().dimension, sys.gas_count(), 0};
+  for (std::size_t i = 0; i < sys.particle_count(); ++i)
+    if (sys.is_gas(i)) r.mass.push_back(sys.particles().mass[i]);
+  r.h = sys.h();
+  r.spacing = sim.initial_conditions().spacing;
   if (!r.failed && !physical_state(r)) {
     r.failed = true;
     r.error = "non-physical final state (NaN, or density/energy <= 0) at t = " + std::to_string(r.time);
   }
   return r;
+}
+
+CaseRun run_case(const Scene& scene, int threads) {
+  using Clock = std::chrono::steady_clock;
+  Simulation sim(scene, threads);  // the whole scene: boundaries included
+  const auto t0 = Clock::now();
+  std::optional<std::string> failure;
+  try {
+    sim.advance_to(scene.end_time());
+  } catch (const IntegrationError& e) {
+    failure = describe_failure(e, 0);
+  }
+  return finish_case(sim, std::chrono::duration<double>(Clock::now() - t0).count(), failure);
 }
 
 bool physical_state(const CaseRun& r) {
@@ -236,7 +231,7 @@ std::string accuracy_csv(const std::vector<AccuracyResult>& rs) {
                           (r.integrator.method == IntegratorMethod::arkode && r.integrator.mode == StepMode::adaptive);
     o << r.case_name << "," << r.n << ",\"" << r.label << "\"," << method_name(r.integrator.method) << ","
       << (adaptive ? "adaptive" : "fixed") << ","
-      << (r.integrator.method == IntegratorMethod::arkode ? r.integrator.table : "") << "," << fmt(r.integrator.courant)
+      << (r.integrator.method == IntegratorMethod::arkode ? r.integrator.table : "") << "," << fmt(r.integrator.courant_number)
       << "," << (adaptive ? fmt(r.integrator.rtol) : "") << "," << (adaptive ? fmt(r.integrator.atol) : "") << ","
       << (r.failed ? 1 : 0) << "," << fmt(r.wall_seconds) << "," << r.counters.steps << "," << r.counters.rejected
       << "," << r.counters.rhs_calls << "," << r.counters.rhs_evaluations << "," << r.counters.stability_limited << ","
@@ -258,7 +253,7 @@ std::string accuracy_json(const std::vector<AccuracyResult>& rs) {
       << ", \"method\": " << json_string(method_name(r.integrator.method))
       << ", \"mode\": " << json_string(adaptive ? "adaptive" : "fixed")
       << ", \"table\": " << json_string(r.integrator.method == IntegratorMethod::arkode ? r.integrator.table : "")
-      << ", \"courant\": " << json_number(r.integrator.courant)
+      << ", \"courant\": " << json_number(r.integrator.courant_number)
       << ", \"rtol\": " << (adaptive ? json_number(r.integrator.rtol) : "null")
       << ", \"atol\": " << (adaptive ? json_number(r.integrator.atol) : "null")
       << ", \"failed\": " << (r.failed ? "true" : "false") << ", \"error\": " << json_string(r.error)

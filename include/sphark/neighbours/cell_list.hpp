@@ -1,10 +1,10 @@
-// Neighbour search: a cell list with cells of at least the kernel support 2h (DESIGN.md
+// Neighbour search: a cell list with cells of at least the kernel support (DESIGN.md
 // principle 3), rebuilt in O(n) on every Rhs call by a stable counting sort.
 //
 // * Non-periodic axes: the grid spans the particles' bounding box, so a free boundary
 //   (SPEC §2.5) needs nothing: particles that leave the nominal domain keep their
 //   neighbours. If scattered particles would make the grid much larger than the particle
-//   count, the cells grow (any size ≥ 2h is correct, only slower): no overflow, no drop.
+//   count, the cells grow (any size ≥ the support is correct, only slower): no overflow, no drop.
 // * Periodic axes: the grid spans the domain [lo, hi) with an integer number ≥ 3 of cells,
 //   positions are wrapped into it, and a particle in the first or last column of cells also
 //   searches the opposite column with its coordinates shifted by ±L. That shift is SPEC (26):
@@ -73,7 +73,7 @@ class CellList {
       if (!(cells >= 3.0))
         throw std::invalid_argument(
             "periodic axis " + std::to_string(d) + " is " + std::to_string(length_[d]) +
-            " long, less than 3 kernel supports (3 × 2h = " + std::to_string(3 * support) +
+            " long, less than 3 kernel supports (3 × " + std::to_string(support) + " = " + std::to_string(3 * support) +
             "): the minimum-image search needs at least 3 cells across a periodic axis");
       cells_[d] = static_cast<std::uint32_t>(cells);
       size_[d] = length_[d] / cells;
@@ -85,11 +85,19 @@ class CellList {
   // parallel form places every particle where the serial one would).
   // Without store_coordinates, coordinate() stays empty (the caller uses wrap()).
   void build(const double* pos, std::size_t n, int threads = 1, bool store_coordinates = true) {
+    build(nullptr, 0, pos, n, threads, store_coordinates);
+  }
+
+  // Two sets of points, indexed one after the other: 0 … n_a − 1 from pos_a, then n_a … from
+  // pos_b (the Rhs: read-only boundary particles, then the state's).
+  void build(const double* pos_a, std::size_t n_a, const double* pos_b, std::size_t n_b, int threads = 1,
+             bool store_coordinates = true) {
+    const std::size_t n = n_a + n_b;
     if (n > std::numeric_limits<std::uint32_t>::max())
       throw std::length_error("more particles than the cell list indexes (2^32)");
     n_ = n;
     const int nt = threads > 0 ? threads : 1;
-    grid_for(pos, n, nt);
+    grid_for(pos_a, n_a, pos_b, n_b, nt);
 
     cell_of_.resize(n);
     std::size_t total = 1;
@@ -103,20 +111,21 @@ class CellList {
       }
     }
     std::uint32_t* cell_of = cell_of_.data();
-#pragma omp parallel for num_threads(nt) schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
+    const auto cell_index = [&](const double* x) {
       std::size_t c = 0;
       for (int d = 0; d < D; ++d) {
-        const double x = wrap(d, pos[i * D + d]);
         // (x − lo)/size is ≥ 0 up to rounding: clamped to the grid (which also guards rounding
         // at the upper edge, x − lo == L·(1 − ε)), then truncated — floor for values ≥ 0, and
         // no libm call in baseline x86-64 code, which has no rounding instruction.
-        const double f = (x - lo_[d]) / size_[d];
+        const double f = (wrap(d, x[d]) - lo_[d]) / size_[d];
         const auto ci = static_cast<std::size_t>(std::clamp(f, 0.0, double(cells_[d] - 1)));
         c += ci * stride_phys[d];
       }
-      cell_of[i] = static_cast<std::uint32_t>(c);
-    }
+      return static_cast<std::uint32_t>(c);
+    };
+    for (std::size_t i = 0; i < n_a; ++i) cell_of[i] = cell_index(pos_a + i * D);
+#pragma omp parallel for num_threads(nt) schedule(static)
+    for (std::size_t i = 0; i < n_b; ++i) cell_of[n_a + i] = cell_index(pos_b + i * D);
     order_.resize(n);
     start_.assign(total + 1, 0);
     if (nt == 1 || n < 2 * total) {
@@ -161,7 +170,8 @@ class CellList {
 #pragma omp parallel for num_threads(nt) schedule(static)
     for (std::size_t k = 0; k < n; ++k) {
       const std::size_t i = order_[k];
-      for (int d = 0; d < D; ++d) coord_[d][k] = wrap(d, pos[i * D + d]);
+      const double* x = i < n_a ? pos_a + i * D : pos_b + (i - n_a) * D;
+      for (int d = 0; d < D; ++d) coord_[d][k] = wrap(d, x[d]);
     }
   }
 
@@ -247,16 +257,22 @@ class CellList {
   }
 
   // Grid geometry for this build: periodic axes fixed at configure(), the others span the
-  // bounding box of the particles with cells of size 2h (enlarged if memory demands).
-  void grid_for(const double* pos, std::size_t n, int nt) {
+  // bounding box of the particles with cells of the kernel support (enlarged if memory demands).
+  void grid_for(const double* pos_a, std::size_t n_a, const double* pos, std::size_t n_b, int nt) {
+    const std::size_t n = n_a + n_b;
     std::array<double, D> bb_lo, bb_hi;
     double mn[D], mx[D];  // one parallel pass for all axes (min/max: order-independent)
     for (int d = 0; d < D; ++d) {
       mn[d] = std::numeric_limits<double>::infinity();
       mx[d] = -mn[d];
     }
+    for (std::size_t i = 0; i < n_a; ++i)
+      for (int d = 0; d < D; ++d) {
+        mn[d] = std::min(mn[d], pos_a[i * D + d]);
+        mx[d] = std::max(mx[d], pos_a[i * D + d]);
+      }
 #pragma omp parallel for num_threads(nt) schedule(static) reduction(min : mn[:D]) reduction(max : mx[:D])
-    for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t i = 0; i < n_b; ++i)
       for (int d = 0; d < D; ++d) {
         mn[d] = std::min(mn[d], pos[i * D + d]);
         mx[d] = std::max(mx[d], pos[i * D + d]);

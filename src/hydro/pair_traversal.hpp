@@ -1,28 +1,25 @@
-// The SPH right-hand side: SPEC equations (7)–(10) with Monaghan viscosity (11)–(12), the
-// cubic spline (6), and the time-step limits (23)–(24), over one SUNDIALS N_Vector.
+// The pair sums of SPEC (7)–(12) (src/hydro/pair_loop.hpp): the traversal only. It finds every
+// pair within the kernel support with a cell list, calls the pure pair terms of
+// include/sphark/hydro/pair_terms.hpp and adds up their contributions; the scatter adds the
+// external forces and computes the step limits (23)–(24).
 //
 // Symmetric formulation: each unordered pair within the support is evaluated once and added
 // to both particles (pair_loop below explains the deterministic two-colour schedule that keeps
-// 1 and 2 threads bitwise identical). Pair terms are antisymmetric in i ↔ j (the same P_ij,
-// the same ∇W up to sign), so Σ m_i du_i/dt = 0 and Σ m_i (u_i·du_i/dt + dE_i/dt) = 0 to
-// round-off.
+// 1 and 2 threads bitwise identical).
 //
-// Included once per instruction set (rhs.cpp: baseline, rhs_avx2.cpp: AVX2 + FMA), each time
-// with SPHARK_KERNEL_ISA naming the namespace: the two compilations' own symbols differ, and
-// the std templates they instantiate on this file's types (anonymous namespace) stay local.
-// The AVX2 compilation is not done with -mavx2: only the code of this file's namespace is
-// compiled for AVX2 + FMA (SPHARK_KERNEL_AVX2: a target pragma around it). Shared
-// inline code — CellList, std::vector<std::uint32_t>, … — instantiated out of line by either
+// Included once per kernel and instruction set (pair_loop_*.cpp), each time with
+// SPHARK_KERNEL_ISA naming the namespace, SPHARK_PAIR_KERNEL the kernel template and
+// SPHARK_PAIR_ENTRY the entry function: the compilations' own symbols differ, and the std
+// templates they instantiate on this file's types (anonymous namespace) stay local. The AVX2
+// compilations are not done with -mavx2: only the code of this file's namespace is compiled
+// for AVX2 + FMA (SPHARK_KERNEL_AVX2: a target pragma around it). Shared inline code —
+// CellList, the pair terms, std::vector<std::uint32_t>, … — instantiated out of line by either
 // compilation is then baseline code in both, and whichever copy the linker keeps runs on any
-// x86-64 (with -mavx2 on the whole file, the linker could keep an AVX2 CellList::build and a
-// CPU without AVX2 would fault in the baseline Rhs).
+// x86-64 (tests/build/isa_symbols.sh checks the objects).
 #pragma once
-#ifndef SPHARK_KERNEL_ISA
-#error "define SPHARK_KERNEL_ISA before including rhs_impl.hpp"
+#if !defined(SPHARK_KERNEL_ISA) || !defined(SPHARK_PAIR_KERNEL) || !defined(SPHARK_PAIR_ENTRY)
+#error "define SPHARK_KERNEL_ISA, SPHARK_PAIR_KERNEL and SPHARK_PAIR_ENTRY before including pair_traversal.hpp"
 #endif
-#include "sphark/rhs.hpp"
-
-#include <nvector/nvector_serial.h>
 #include <omp.h>
 
 #include <algorithm>
@@ -33,9 +30,13 @@
 #include <cstdint>
 #include <new>
 #include <stdexcept>
+#include <vector>
 
-#include "sphark/kernel.hpp"  // before the target pragma: shared inline code stays baseline
-#include "sphark/neighbours.hpp"
+// Before the target pragma: shared inline code stays baseline.
+#include "pair_loop.hpp"
+#include "sphark/hydro/pair_terms.hpp"
+#include "sphark/kernels/kernels.hpp"
+#include "sphark/neighbours/cell_list.hpp"
 #if defined(SPHARK_KERNEL_AVX2)
 #include <immintrin.h>
 #if defined(__clang__)
@@ -46,8 +47,7 @@
 #endif
 #endif
 
-
-namespace sphark::SPHARK_KERNEL_ISA {
+namespace sphark::hydro::SPHARK_KERNEL_ISA {
 namespace {
 
 using Clock = std::chrono::steady_clock;
@@ -154,89 +154,55 @@ inline std::size_t compact(const double* xs, const double* const* X, std::size_t
 template <bool Viscous, bool Periodic>
 struct Features {
   static constexpr bool viscous = Viscous;
-  static constexpr bool periodic = Periodic;
+  static constexpr bool periodic = Periodic;  // some axis wraps (26)
 };
 
-template <int D, class F>
-class SphSystem final : public System {
+template <int D, class Kernel, class F>
+class Traversal final : public PairLoop {
  public:
-  SphSystem(PhysicsParameters p, ParticleConstants c)
-      : System(std::move(p), std::move(c), StateLayout{D, 0, 0}), kernel_(params_.h) {
-    layout_.n = particles_.mass.size();
-    cells_.configure(params_.periodic, params_.domain_min, params_.domain_max, CubicSpline<D>::support * params_.h);
+  explicit Traversal(const PhysicsParameters& p) : params_(p), kernel_(p.h) {
+    cells_.configure(params_.wraps, params_.domain_min, params_.domain_max, Kernel::support * params_.h);
+    constants_.h = params_.h;
+    constants_.alpha = params_.viscosity.alpha;
+    constants_.beta = params_.viscosity.beta;
+    constants_.eps_h2 = params_.viscosity.epsilon * params_.h * params_.h;
   }
 
-  void set_threads(int threads) override { threads_ = threads; }
-  int threads() const override { return threads_; }
-
-  int evaluate(double t, const double* y, double* ydot) override {
-    const std::size_t n = layout_.n;
-    const double gm1 = params_.gamma - 1.0;
-    const double* pos = y + layout_.position();
-    const double* vel = y + layout_.velocity();
-    const double* rho = y + layout_.density();
-    const double* ene = y + layout_.energy();
+  void evaluate(const PairInput& in, PairOutput& out, int threads) override {
+    const std::size_t n = in.n_halo + in.n;
     // Small systems run on one thread: a parallel region costs microseconds, and on a loaded
     // machine a spinning barrier far more. The result does not depend on it (gather form).
-    const int nthreads = n < min_parallel_particles ? 1 : threads_ > 0 ? threads_ : omp_get_max_threads();
-
-    // A state the equations cannot take (SUNDIALS: recoverable, > 0). The lowest index
-    // is reported so the message does not depend on the thread count.
-    std::size_t bad = n;
-#pragma omp parallel for num_threads(nthreads) reduction(min : bad) schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      bool ok = rho[i] > 0.0 && ene[i] >= 0.0 && std::isfinite(rho[i]) && std::isfinite(ene[i]);
-      for (int d = 0; d < D; ++d) ok = ok && std::isfinite(pos[i * D + d]) && std::isfinite(vel[i * D + d]);
-      if (!ok && i < bad) bad = i;
-    }
-    if (bad < n) {
-      std::string why = !(rho[bad] > 0.0)   ? "density " + std::to_string(rho[bad]) + " <= 0"
-                        : !(ene[bad] >= 0.0) ? "internal energy " + std::to_string(ene[bad]) + " < 0"
-                                             : "non-finite position, velocity, density or energy";
-      if (!std::isfinite(rho[bad]) || !std::isfinite(ene[bad])) why = "non-finite density or energy";
-      failure_ = RhsFailure{t, particles_.id[bad], why};
-      return 1;
-    }
-
+    const int nthreads = n < min_parallel_particles ? 1 : threads > 0 ? threads : omp_get_max_threads();
     const auto t0 = Clock::now();
-    cells_.build(pos, n, nthreads, /*store_coordinates=*/false);
+    cells_.build(in.halo_position, in.n_halo, in.position, in.n, nthreads, /*store_coordinates=*/false);
     plan(nthreads);
-    gather(pos, vel, rho, ene, gm1, nthreads);
+    if (params_.eos.isothermal_gas()) gather<true>(in, nthreads);
+    else gather<false>(in, nthreads);
     const auto t1 = Clock::now();
     pair_loop(nthreads);
     const auto t2 = Clock::now();
-    const StepLimits lim = params_.external.any() ? scatter<true>(pos, vel, ydot, nthreads)
-                                                  : scatter<false>(pos, vel, ydot, nthreads);
+    out.limits = params_.external.any() ? scatter<true>(in, out, nthreads) : scatter<false>(in, out, nthreads);
     const auto t3 = Clock::now();
-    profile_.build_seconds += std::chrono::duration<double>(t1 - t0).count();
-    profile_.pair_seconds += std::chrono::duration<double>(t2 - t1).count();
-    profile_.total_seconds += std::chrono::duration<double>(t3 - t0).count();
-
-    limits_ = lim;
-    failure_.reset();
-    ++evaluations_;
-    return 0;
+    timings.build_seconds += std::chrono::duration<double>(t1 - t0).count();
+    timings.pair_seconds += std::chrono::duration<double>(t2 - t1).count();
+    timings.scatter_seconds += std::chrono::duration<double>(t3 - t2).count();
   }
 
  private:
-  // Per-particle quantities in cell order, one record per particle (one cache line in 2D):
-  // what a neighbour j contributes to the pair terms of (7)–(12). Positions are kept apart,
-  // one array per axis (x_), for the vector compaction.
-  struct alignas(D == 2 ? 64 : 16) Particle {
-    double v[D];
-    double m, rho;
-    double pr2;  // p/ρ² with p of (10)
-    double c;    // sound speed sqrt(γ p/ρ)
-  };
+  using Fields = ParticleFields<D>;
   // The sums of (7)–(9) and max_j |μ_ij| of (24) for one particle, in cell order.
   struct Accumulator {
     double a[D];
     double drho, de, mu_max;
   };
 
-  void gather(const double* pos, const double* vel, const double* rho, const double* ene, double gm1,
-              int nthreads) {
-    const std::size_t n = layout_.n;
+  // Per-particle fields in cell order, one record per particle (one cache line in 2D): what a
+  // neighbour j contributes to the pair terms. Positions are kept apart, one array per axis
+  // (x_), for the vector compaction. Index i < n_halo is halo particle i, else state particle
+  // i − n_halo.
+  template <bool Isothermal>
+  void gather(const PairInput& in, int nthreads) {
+    const std::size_t nh = in.n_halo, n = nh + in.n;
     // Scratch grows once and is reused (no allocation after the first call of a given n).
     // One record more than particles: P[n] is the padding neighbour of pair_loop (m = 0 at
     // the edge of the support, so all its terms are exactly 0).
@@ -244,7 +210,7 @@ class SphSystem final : public System {
     for (auto& x : x_)
       if (x.size() != n + 4) x.assign(n + 4, 0.0);  // + 3 readable past the last (compact())
     {
-      Particle& pad = part_[n];
+      Fields& pad = part_[n];
       for (int d = 0; d < D; ++d) pad.v[d] = 0.0;
       pad.m = 0.0;
       pad.rho = 1.0;
@@ -252,24 +218,30 @@ class SphSystem final : public System {
     }
     if (acc_.size() != n) acc_.resize(n);
     const auto& order = cells_.order();
-    Particle* P = part_.data();
+    Fields* P = part_.data();
     Accumulator* A = acc_.data();
-    const double* mass = particles_.mass.data();
-    const double gamma = params_.gamma;
+    const EquationOfState eos = params_.eos;
 #pragma omp parallel num_threads(nthreads)
     for (std::size_t part = omp_get_thread_num(); part + 1 < part_k_.size(); part += omp_get_num_threads())
     for (std::size_t k = part_k_[part]; k < part_k_[part + 1]; ++k) {
       const std::size_t i = order[k];
-      Particle& p = P[k];
+      const bool halo = i < nh;
+      const std::size_t j = halo ? i : i - nh;
+      const double* pos = halo ? in.halo_position : in.position;
+      const double* vel = halo ? in.halo_velocity : in.velocity;
+      const double rho = (halo ? in.halo_density : in.density)[j];
+      const double ene = (halo ? in.halo_energy : in.energy)[j];
+      Fields& p = P[k];
       for (int d = 0; d < D; ++d) {
-        x_[d][k] = F::periodic ? cells_.wrap(d, pos[i * D + d]) : pos[i * D + d];
-        p.v[d] = vel[i * D + d];
+        x_[d][k] = F::periodic ? cells_.wrap(d, pos[j * D + d]) : pos[j * D + d];
+        p.v[d] = vel[j * D + d];
       }
-      p.m = mass[i];
-      p.rho = rho[i];
-      const double pi = gm1 * rho[i] * ene[i];  // (10)
-      p.pr2 = pi / (rho[i] * rho[i]);
-      p.c = std::sqrt(gamma * pi / rho[i]);
+      p.m = (halo ? in.halo_mass : in.mass)[j];
+      p.rho = rho;
+      // (10), or the isothermal p = c_s² ρ (eos.hpp).
+      const double pi = Isothermal ? eos.sound_speed * eos.sound_speed * rho : (eos.gamma - 1.0) * rho * ene;
+      p.pr2 = pi / (rho * rho);
+      p.c = Isothermal ? eos.sound_speed : std::sqrt(eos.gamma * pi / rho);
       A[k] = Accumulator{};
     }
   }
@@ -306,12 +278,12 @@ class SphSystem final : public System {
     for (std::size_t p = 0; p <= parts; ++p) part_k_[p] = slab_begin(part_slab_[p]);
   }
 
-  // Per-thread list of the accepted neighbours of one particle (compaction → physics).
+  // Per-thread list of the accepted neighbours of one particle (compaction → pair terms).
   struct NeighbourList {
     AlignedVector<std::size_t> j;  // 64-bit like the doubles: a vector of 4 pairs is one AVX2 register
     AlignedVector<double> r2;
     std::array<AlignedVector<double>, D> dx;
-    AlignedVector<double> fvr, fp, fpvr, mu;  // pair scalars, pass A → pass B
+    AlignedVector<double> fvr, fp, fpvr, mu;  // the pair terms, pass A → pass B
     void reserve(std::size_t m) {
       if (j.size() >= m) return;
       m = std::max<std::size_t>(m, 2 * j.size());
@@ -322,31 +294,36 @@ class SphSystem final : public System {
     }
   };
 
-  // Symmetric pair loop: each unordered pair {i, j} with r_ij < 2h is evaluated once (the
+  // Symmetric pair loop: each unordered pair {i, j} within the support is evaluated once (the
   // half stencil of the cell list) and its terms are added to both particles, with the sign
   // of the antisymmetric ∇W. Deterministic schedule: the layers of cells (CellList) are
   // grouped into slabs of a width fixed by the geometry; a slab's pairs reach only itself and
   // the first layer of the next slab, so all even slabs run concurrently, then all odd ones
   // (and, on a periodic layer axis with an odd slab count, the last slab alone). Within a
-  // slab one thread walks its cells in order, so every particle receives its contributions
+  // slab, cells and particles go in cell order, so every particle receives its contributions
   // in one fixed order whatever the thread count: 1 and 2 threads are bitwise identical.
   void pair_loop(int nthreads) {
-    const double h = params_.h;
-    const double support2 = (CubicSpline<D>::support * h) * (CubicSpline<D>::support * h);
-    const double inv_h = kernel_.inv_h, g_norm = kernel_.g_norm;
-    const double alpha = params_.viscosity.alpha, beta = params_.viscosity.beta;
-    const double eps_h2 = params_.viscosity.epsilon * h * h;
+    const double support = Kernel::support * params_.h;
+    const double support2 = support * support;
+    const std::size_t n = acc_.size();
     const std::size_t layers = cells_.layer_count(), per_layer = cells_.cells_per_layer();
     const std::size_t width = width_, slabs = slabs_;
     const bool third = cells_.layer_axis_periodic() && slabs > 1 && slabs % 2 == 1;
     if (lists_.size() < static_cast<std::size_t>(nthreads)) lists_.resize(nthreads);
-    Particle* const P = part_.data();
+    Fields* const P = part_.data();
     const double* X[D];
     for (int d = 0; d < D; ++d) X[d] = x_[d].data();
     Accumulator* const A = acc_.data();
+    const Kernel kernel_shared = kernel_;
+    const PairConstants constants_shared = constants_;
 
 #pragma omp parallel num_threads(nthreads)
     {
+      // The thread's own copies: shared ones would be read through the OpenMP region's
+      // pointers, which the stores of the loop below may alias as far as the compiler can tell,
+      // and the pair loop would not vectorise.
+      const Kernel kernel = kernel_shared;
+      const PairConstants constants = constants_shared;
       NeighbourList& nb = lists_[omp_get_thread_num()];
       const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
       for (int phase = 0; phase < (third ? 3 : 2); ++phase) {  // the same on every thread
@@ -373,11 +350,11 @@ class SphSystem final : public System {
             for (int d = 0; d < D; ++d) NDX[d] = nb.dx[d].data();
 
             for (std::uint32_t k = kb; k < ke; ++k) {
-              const Particle pi = P[k];
+              const Fields pi = P[k];
               double xi[D];
               for (int d = 0; d < D; ++d) xi[d] = X[d][k];
               // The candidates of the half stencil compacted, branch-free, to the pairs inside
-              // the support (r < 2h). Across a periodic seam r_ij uses j's image (26).
+              // the support. Across a periodic seam r_ij uses j's image (26).
               std::size_t m = 0;
               for (int s = 0; s < nseg; ++s) {
                 double xs[D];
@@ -386,83 +363,51 @@ class SphSystem final : public System {
                 m = compact<D>(xs, X, b, e, support2, m, NJ, NR2, NDX);
               }
               // Padded to a multiple of the vector width with the padding record P[n] at
-              // r = 2h (W' = 0: Fk = 0, r_ij = 0, m_j = 0, so every term below is exactly
-              // zero): pass A then runs no scalar remainder, which with ~10 pairs per particle
-              // cost as much as its vector part. Pass B and the μ maximum stop at m.
+              // the support radius (F = 0 there, r_ij = 0, m_j = 0, so every contribution
+              // below is exactly zero): pass A then runs no scalar remainder, which with ~10
+              // pairs per particle cost as much as its vector part. Pass B and the μ maximum
+              // stop at m.
               const std::size_t m_padded = (m + lanes - 1) / lanes * lanes;
               for (std::size_t t = m; t < m_padded; ++t) {
-                NJ[t] = layout_.n;
+                NJ[t] = n;
                 NR2[t] = support2;
                 for (int d = 0; d < D; ++d) NDX[d][t] = 0.0;
               }
 
-              // (6)–(12) once per pair. Pass A, vectorisable: the pair scalars and i's sums.
+              // Pass A, vectorisable: the pair terms once per pair, and i's sums.
               double drho = 0.0, de = 0.0, mu_max = 0.0;
               double a0 = 0.0, a1 = 0.0, a2 = 0.0;
-              double* S_fvr = nb.fvr.data();  // Fk u_ij·r_ij
-              double* S_fp = nb.fp.data();    // Fk P_ij
-              double* S_fpvr = nb.fpvr.data();  // Fk P_ij u_ij·r_ij
-              double* S_mu = nb.mu.data();    // |μ_ij| of approaching pairs
+              double* S_fvr = nb.fvr.data();
+              double* S_fp = nb.fp.data();
+              double* S_fpvr = nb.fpvr.data();
+              double* S_mu = nb.mu.data();
 #pragma omp simd reduction(+ : drho, de, a0, a1, a2)
               for (std::size_t t = 0; t < m_padded; ++t) {
-                const Particle& pj = P[NJ[t]];
-                const double r2 = NR2[t];
-                // ∇_i W_ij = Fk r_ij with Fk = (1/r) dW/dr of (6); h/r = 1/q.
-                // One division per pair: with viscosity w = 1/(r (r² + εh²) ρ̄) gives both 1/r
-                // and z = 1/((r² + εh²) ρ̄) of (11)–(12).
-                const double r = std::sqrt(r2);
-                double inv_r, z = 0.0, den = 0.0, rhobar = 0.0;
-                if constexpr (F::viscous) {
-                  den = r2 + eps_h2;
-                  rhobar = 0.5 * (pi.rho + pj.rho);
-                  const double w = 1.0 / (r * den * rhobar);
-                  inv_r = w * den * rhobar;
-                  z = w * r;
-                } else {
-                  inv_r = 1.0 / r;
-                }
-                const double q = r * inv_h;
-                const double two_q = 2.0 - q;
-                const double inner = static_cast<double>(q < 1.0);  // a blend, not a branch
-                const double Fk = g_norm * (inner * (-3.0 + 2.25 * q) + (1.0 - inner) * (-0.75 * two_q * two_q * h * inv_r));
-                double dx[D];  // r_ij
+                const Fields& pj = P[NJ[t]];
+                Separation<D> dx;  // r_ij
                 for (int d = 0; d < D; ++d) dx[d] = NDX[d][t];
-                double vr = 0.0;  // u_ij · r_ij (symmetric in i ↔ j)
-                for (int d = 0; d < D; ++d) vr += (pi.v[d] - pj.v[d]) * dx[d];
-                double Pij = pi.pr2 + pj.pr2;  // p_i/ρ_i² + p_j/ρ_j²
-                double mu_abs = 0.0;
-                if constexpr (F::viscous) {
-                  // (12) μ_ij = h u_ij·r_ij / (r² + εh²) and (11) Π_ij = (−α c̄ μ + β μ²)/ρ̄, only
-                  // for approaching pairs.
-                  const double vr_in = vr < 0.0 ? vr : 0.0;  // approaching pairs only; else Π = 0
-                  const double mu = h * vr_in * z * rhobar;
-                  const double cbar = 0.5 * (pi.c + pj.c);
-                  Pij += mu * (beta * mu - alpha * cbar) * z * den;
-                  mu_abs = -mu;
-                }
-                const double fvr = Fk * vr, fp = Fk * Pij;
-                S_fvr[t] = fvr;
-                const double fpvr = fp * vr;
-                S_fp[t] = fp;
-                S_fpvr[t] = fpvr;
-                S_mu[t] = mu_abs;
+                const PairTerms terms = pair_terms<F::viscous>(pi, pj, NR2[t], dx, kernel, constants);
+                S_fvr[t] = terms.fvr;
+                S_fp[t] = terms.fp;
+                S_fpvr[t] = terms.fpvr;
+                S_mu[t] = terms.mu;
+                // i's share: m_j times the terms (pair_terms.hpp).
                 const double mj = pj.m;
-                drho += mj * fvr;   // (7)
-                de += mj * fpvr;    // (8), ½ applied in scatter
-                a0 -= mj * fp * dx[0];  // (9)
-                if constexpr (D > 1) a1 -= mj * fp * dx[1];
-                if constexpr (D > 2) a2 -= mj * fp * dx[2];
+                drho += mj * terms.fvr;      // (7)
+                de += mj * terms.fpvr;       // (8), ½ applied in scatter
+                a0 -= mj * terms.fp * dx[0];  // (9)
+                if constexpr (D > 1) a1 -= mj * terms.fp * dx[1];
+                if constexpr (D > 2) a2 -= mj * terms.fp * dx[2];
               }
               if constexpr (F::viscous)
                 for (std::size_t t = 0; t < m; ++t) mu_max = S_mu[t] > mu_max ? S_mu[t] : mu_max;
-              // Pass B: the same terms for j (∇_j W_ji = −∇_i W_ij; u_ji·r_ji = u_ij·r_ij).
+              // Pass B: j's share, m_i times the same terms with ∇_j W_ji = −F r_ij (pair_terms.hpp).
               const double mi = pi.m;
               for (std::size_t t = 0; t < m; ++t) {
                 Accumulator& aj = A[NJ[t]];
-                const double fvr = S_fvr[t], fp = S_fp[t];
-                aj.drho += mi * fvr;
-                aj.de += mi * S_fpvr[t];
-                for (int d = 0; d < D; ++d) aj.a[d] += mi * fp * NDX[d][t];
+                aj.drho += mi * S_fvr[t];                                    // (7)
+                aj.de += mi * S_fpvr[t];                                     // (8)
+                for (int d = 0; d < D; ++d) aj.a[d] += mi * S_fp[t] * NDX[d][t];  // (9)
                 if constexpr (F::viscous) aj.mu_max = S_mu[t] > aj.mu_max ? S_mu[t] : aj.mu_max;
               }
               const double ai[3] = {a0, a1, a2};
@@ -481,44 +426,54 @@ class SphSystem final : public System {
     }
   }
 
-  // Back to the state order: dr/dt = u, du/dt (9) plus external forces, dρ/dt (7), dE/dt (8);
-  // then the step limits (23)–(24) of every particle, reduced with min (order-independent).
+  // Back to the state's order: dr/dt = u, du/dt (9) plus external forces, dρ/dt (7), dE/dt (8)
+  // (halo particles: dρ/dt and dE/dt if wanted); then the step limits (23)–(24) of the particles
+  // the mask selects, reduced with min (order-independent).
   template <bool External>
-  StepLimits scatter(const double* pos, const double* vel, double* ydot, int nthreads) {
+  StepLimits scatter(const PairInput& in, PairOutput& out, int nthreads) {
     const auto& order = cells_.order();
-    double* dpos = ydot + layout_.position();
-    double* dvel = ydot + layout_.velocity();
-    double* drho = ydot + layout_.density();
-    double* dene = ydot + layout_.energy();
+    const std::size_t nh = in.n_halo;
     const double h = params_.h;
     // (24) uses the viscosity coefficients of the scheme actually run.
     const double alpha_cfl = F::viscous ? params_.viscosity.alpha : 0.0;
     const double beta_cfl = F::viscous ? params_.viscosity.beta : 0.0;
     const Accumulator* A = acc_.data();
-    const Particle* P = part_.data();
+    const Fields* P = part_.data();
+    const std::uint8_t* mask = in.limit_mask;
     double min_force = std::numeric_limits<double>::infinity();
-    double min_courant = std::numeric_limits<double>::infinity();
-#pragma omp parallel num_threads(nthreads) reduction(min : min_force, min_courant)
+    double min_signal = std::numeric_limits<double>::infinity();
+#pragma omp parallel num_threads(nthreads) reduction(min : min_force, min_signal)
     for (std::size_t part = omp_get_thread_num(); part + 1 < part_k_.size(); part += omp_get_num_threads())
     for (std::size_t k = part_k_[part]; k < part_k_[part + 1]; ++k) {
       const std::size_t i = order[k];
+      const bool halo = i < nh;
+      const std::size_t j = halo ? i : i - nh;
+      const double* pos = halo ? in.halo_position : in.position;
       double a[D];
       for (int d = 0; d < D; ++d) a[d] = A[k].a[d];
-      if constexpr (External) params_.external.template add<D>(pos + i * D, a);
+      if constexpr (External) params_.external.template add<D>(pos + j * D, a);
       double a_sq = 0.0;
-      for (int d = 0; d < D; ++d) {
-        dpos[i * D + d] = vel[i * D + d];  // dr/dt = u
-        dvel[i * D + d] = a[d];
-        a_sq += a[d] * a[d];
+      for (int d = 0; d < D; ++d) a_sq += a[d] * a[d];
+      if (halo) {
+        if (out.halo_ddensity) out.halo_ddensity[j] = A[k].drho;
+        if (out.halo_denergy) out.halo_denergy[j] = 0.5 * A[k].de;  // the ½ of (8)
+      } else {
+        for (int d = 0; d < D; ++d) {
+          out.dposition[j * D + d] = in.velocity[j * D + d];  // dr/dt = u
+          out.dvelocity[j * D + d] = a[d];
+        }
+        out.ddensity[j] = A[k].drho;
+        out.denergy[j] = 0.5 * A[k].de;  // the ½ of (8)
       }
-      drho[i] = A[k].drho;
-      dene[i] = 0.5 * A[k].de;  // the ½ of (8)
+      const std::uint8_t criteria = mask ? mask[i] : std::uint8_t{limit_both};
       // (23) force criterion and (24) Courant–viscous criterion of this particle.
-      if (a_sq > 0.0) min_force = std::min(min_force, std::sqrt(h / std::sqrt(a_sq)));
-      const double c = P[k].c;
-      min_courant = std::min(min_courant, h / (c + 1.2 * (alpha_cfl * c + beta_cfl * A[k].mu_max)));
+      if ((criteria & limit_force) && a_sq > 0.0) min_force = std::min(min_force, std::sqrt(h / std::sqrt(a_sq)));
+      if (criteria & limit_signal) {
+        const double c = P[k].c;
+        min_signal = std::min(min_signal, h / (c + 1.2 * (alpha_cfl * c + beta_cfl * A[k].mu_max)));
+      }
     }
-    return StepLimits{min_force, min_courant};
+    return StepLimits{min_force, min_signal};
   }
 
   static constexpr std::size_t min_parallel_particles = 4096;
@@ -526,10 +481,11 @@ class SphSystem final : public System {
   // with ~2 pairs per particle the padding would double the work (measured: 1D 20% slower).
   static constexpr std::size_t lanes = D == 1 ? 1 : 4;
 
-  CubicSpline<D> kernel_;
+  PhysicsParameters params_;
+  Kernel kernel_;
+  PairConstants constants_;
   CellList<D> cells_;
-  int threads_ = 0;
-  AlignedVector<Particle> part_;
+  AlignedVector<Fields> part_;
   std::array<AlignedVector<double>, D> x_;
   AlignedVector<Accumulator> acc_;
   std::vector<NeighbourList> lists_;
@@ -539,29 +495,31 @@ class SphSystem final : public System {
 };
 
 template <int D>
-std::unique_ptr<System> make_for_dimension(PhysicsParameters p, ParticleConstants c) {
+std::unique_ptr<PairLoop> make_for_dimension(const PhysicsParameters& p) {
+  using Kernel = SPHARK_PAIR_KERNEL<D>;
   bool periodic = false;
-  for (int d = 0; d < D; ++d) periodic = periodic || p.periodic[d];
+  for (int d = 0; d < D; ++d) periodic = periodic || p.wraps[d];
   const bool viscous = p.viscosity.enabled;
-  if (viscous && periodic) return std::make_unique<SphSystem<D, Features<true, true>>>(std::move(p), std::move(c));
-  if (viscous) return std::make_unique<SphSystem<D, Features<true, false>>>(std::move(p), std::move(c));
-  if (periodic) return std::make_unique<SphSystem<D, Features<false, true>>>(std::move(p), std::move(c));
-  return std::make_unique<SphSystem<D, Features<false, false>>>(std::move(p), std::move(c));
+  if (viscous && periodic) return std::make_unique<Traversal<D, Kernel, Features<true, true>>>(p);
+  if (viscous) return std::make_unique<Traversal<D, Kernel, Features<true, false>>>(p);
+  if (periodic) return std::make_unique<Traversal<D, Kernel, Features<false, true>>>(p);
+  return std::make_unique<Traversal<D, Kernel, Features<false, false>>>(p);
 }
 
 }  // namespace
 
-// The specialisation for this scene, compiled for this translation unit's instruction set.
-std::unique_ptr<System> make_system_for(PhysicsParameters p, ParticleConstants c) {
+// The specialisation for these parameters, compiled for this translation unit's kernel and
+// instruction set.
+std::unique_ptr<PairLoop> SPHARK_PAIR_ENTRY(const PhysicsParameters& p) {
   switch (p.dimension) {
-    case 1: return make_for_dimension<1>(std::move(p), std::move(c));
-    case 2: return make_for_dimension<2>(std::move(p), std::move(c));
-    case 3: return make_for_dimension<3>(std::move(p), std::move(c));
-    default: throw std::invalid_argument("make_system: dimension must be 1, 2 or 3");
+    case 1: return make_for_dimension<1>(p);
+    case 2: return make_for_dimension<2>(p);
+    case 3: return make_for_dimension<3>(p);
+    default: throw std::invalid_argument("make_pair_loop: dimension must be 1, 2 or 3");
   }
 }
 
-}  // namespace sphark::SPHARK_KERNEL_ISA
+}  // namespace sphark::hydro::SPHARK_KERNEL_ISA
 
 #if defined(SPHARK_KERNEL_AVX2)
 #if defined(__clang__)
@@ -570,5 +528,3 @@ std::unique_ptr<System> make_system_for(PhysicsParameters p, ParticleConstants c
 #pragma GCC pop_options
 #endif
 #endif
-
-

@@ -1,11 +1,14 @@
-// Benchmarks: programs that measure and report (not tests). `sphark bench rhs` times the Rhs
-// alone on perturbed lattices.
+// Benchmarks: programs that measure and report (not tests), in their own target (sphark_bench,
+// linked by the command, not installed). `sphark bench rhs` times the Rhs alone on perturbed
+// lattices.
 #pragma once
 
 #include <cstddef>
 #include <iosfwd>
 #include <string>
 #include <vector>
+
+#include "sphark/kernels/kernels.hpp"
 
 namespace sphark::bench {
 
@@ -14,6 +17,7 @@ struct RhsCase {
   std::size_t n = 100000;  // target particle count (nearest lattice)
   int threads = 1;
   double h_factor = 1.3;
+  KernelKind kernel = KernelKind::cubic_spline;
   bool viscosity = true;
   bool periodic = false;  // all axes periodic (the lattice fills the box)
   bool external = false;  // a uniform external acceleration (0.1 along every axis)
@@ -31,7 +35,8 @@ struct RhsResult {
   double ns_per_particle = 0.0;
   double pairs_per_second = 0.0;    // total; per core = this / threads
   double build_fraction = 0.0;      // neighbour build + gather, of the Rhs time
-  double pair_fraction = 0.0;       // pair loop, of the Rhs time (the rest: scatter + checks)
+  double pair_fraction = 0.0;       // pair loop, of the Rhs time
+  double scatter_fraction = 0.0;    // scatter, external forces and step limits (the rest: the state check)
   // Bytes per particle: peak resident memory during this case (VmHWM, reset at its start
   // where the kernel allows) minus the resident memory before it (the program itself).
   double peak_rss_per_particle = 0.0;

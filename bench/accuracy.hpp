@@ -25,6 +25,8 @@
 #include "sphark/analysis/riemann.hpp"
 #include "sphark/integrate/integrator.hpp"
 #include "sphark/scene.hpp"
+#include "sphark/simulation.hpp"
+#include "sphark/state.hpp"
 
 namespace sphark::bench {
 
@@ -116,18 +118,21 @@ std::string stability_csv(const std::vector<StabilityResult>& rs);
 std::string stability_json(const std::vector<StabilityResult>& rs);
 
 // Shared pieces (also used by tests).
-// The state after integrating `scene` to its end time; nullopt-like failure via the result.
+// A run of `scene` to its end time through the simulation loop (the whole scene, boundaries
+// included); its gas at the end (or at the failure: the last accepted state).
 struct CaseRun {
   bool failed = false;
   std::string error;
   double time = 0.0, wall_seconds = 0.0;
   IntegratorCounters counters;
-  std::vector<double> state;  // StateLayout order
+  std::vector<double> state;  // the gas, StateLayout order (layout)
   std::vector<double> mass;
   StateLayout layout;
   double h = 0.0, spacing = 0.0;
 };
 CaseRun run_case(const Scene& scene, int threads = 1);
+// The CaseRun of a simulation stopped after wall_seconds, with its failure text if any.
+CaseRun finish_case(const Simulation& sim, double wall_seconds, std::optional<std::string> failure);
 // True if every value of the state is finite and every density and energy positive.
 bool physical_state(const CaseRun& r);
 

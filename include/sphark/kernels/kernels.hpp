@@ -1,0 +1,74 @@
+// The kernels sphark offers (case key sph.kernel) and the one dispatch from the runtime name
+// to a compile-time kernel type. Adding a kernel: a header in kernels/ (radial_kernel.hpp says
+// what it defines), one line in kernel_kinds and one in with_kernel below; the Rhs, the set-up
+// and the tests pick it up from here.
+#pragma once
+
+#include <array>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <type_traits>
+
+#include "sphark/kernels/cubic_spline.hpp"
+#include "sphark/kernels/quintic_spline.hpp"
+#include "sphark/kernels/wendland_c2.hpp"
+#include "sphark/kernels/wendland_c4.hpp"
+
+namespace sphark {
+
+enum class KernelKind { cubic_spline, quintic_spline, wendland_c2, wendland_c4 };
+
+struct KernelInfo {
+  KernelKind kind;
+  std::string_view name;
+  double support;  // in units of h
+};
+
+inline constexpr std::array kernel_kinds{
+    KernelInfo{KernelKind::cubic_spline, CubicSpline<1>::name, CubicSpline<1>::support},
+    KernelInfo{KernelKind::quintic_spline, QuinticSpline<1>::name, QuinticSpline<1>::support},
+    KernelInfo{KernelKind::wendland_c2, WendlandC2<1>::name, WendlandC2<1>::support},
+    KernelInfo{KernelKind::wendland_c4, WendlandC4<1>::name, WendlandC4<1>::support},
+};
+
+inline const KernelInfo& kernel_info(KernelKind k) {
+  for (const auto& i : kernel_kinds)
+    if (i.kind == k) return i;
+  throw std::invalid_argument("unknown kernel");
+}
+
+// Calls f(static_cast<K*>(nullptr)) with K the kernel type of `kind` in dimension D: the
+// pointer only carries the type (std::remove_pointer_t<decltype(k)>).
+template <int D, class F>
+decltype(auto) with_kernel(KernelKind kind, F&& f) {
+  switch (kind) {
+    case KernelKind::cubic_spline: return f(static_cast<CubicSpline<D>*>(nullptr));
+    case KernelKind::quintic_spline: return f(static_cast<QuinticSpline<D>*>(nullptr));
+    case KernelKind::wendland_c2: return f(static_cast<WendlandC2<D>*>(nullptr));
+    case KernelKind::wendland_c4: return f(static_cast<WendlandC4<D>*>(nullptr));
+  }
+  throw std::invalid_argument("unknown kernel");
+}
+
+// A kernel object of `kind` for runtime use outside the pair loop (set-up, analysis): W and
+// (1/r) dW/dr for a given h.
+template <int D>
+class AnyKernel {
+ public:
+  AnyKernel(KernelKind kind, double h) : kind_(kind), h_(h) {}
+  double value(double r) const {
+    return with_kernel<D>(kind_, [&](auto* k) { return std::remove_pointer_t<decltype(k)>(h_).value(r); });
+  }
+  double gradient_factor(double r) const {
+    return with_kernel<D>(kind_, [&](auto* k) { return std::remove_pointer_t<decltype(k)>(h_).gradient_factor(r); });
+  }
+  double support_radius() const { return kernel_info(kind_).support * h_; }
+  double h() const { return h_; }
+
+ private:
+  KernelKind kind_;
+  double h_;
+};
+
+}  // namespace sphark

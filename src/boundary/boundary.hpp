@@ -1,0 +1,124 @@
+// What a boundary kind can do (SPEC §2), as one interface: one class per kind in this folder,
+// made by make_boundary (registry.cpp) for each side of the scene that needs one. The SPH
+// system (src/hydro/system.cpp) calls them at four points:
+//   set-up         create_particles: read-only wall particles (the halo, outside the ODE state)
+//                  and particles the state carries (inflow zone, outflow buffer);
+//   each Rhs call  prepare (before the pair sums: halo fields that follow the state) and apply
+//                  (after them: the law of its own particles, its forces on the gas);
+//   between steps  the fate of gas particles beyond its plane and of its own particles
+//                  (inflow, outflow, re-entry);
+//   always         whether the neighbour search wraps across its axis (the registry's `wraps`).
+// Geometry: side 0 is at domain_min[axis], side 1 at domain_max[axis]; outward() is −1 or +1
+// along the axis. Any axis of the scene.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "sphark/hydro/system.hpp"
+#include "sphark/scene.hpp"
+#include "sphark/state.hpp"
+
+namespace sphark::boundary {
+
+// One particle with all its fields: the set-up's and the between-step actions' unit.
+struct ParticleRecord {
+  std::array<double, 3> x{}, u{};
+  double rho = 0.0, e = 0.0, m = 0.0;
+  std::int64_t id = 0;
+  ParticleKind kind = ParticleKind::gas;
+  int owner = -1;  // the boundary a zone particle belongs to (index in the system's list)
+};
+
+struct BoundarySetup {
+  const Scene& scene;
+  const PhysicsParameters& params;
+  double spacing;   // Δx of the gas lattice (the set-up's largest spacing)
+  double gas_mass;  // mass of a gas particle
+  std::int64_t& next_id;
+  std::vector<ParticleRecord>& halo;   // read-only particles: walls
+  std::vector<ParticleRecord>& state;  // the state's particles: the gas, then zone particles
+  int self;                            // this boundary's index (owner of its zone particles)
+};
+
+struct Evaluation {
+  const PhysicsParameters& params;
+  ConstStateView y;
+  std::span<const ParticleKind> kinds;  // of the state's particles
+  std::span<const double> mass;         // of the state's particles
+  std::span<const std::size_t> owned;   // the state particles this boundary owns
+  Halo& halo;
+  StateView dydt;                        // apply: the derivatives so far
+  StepLimits& limits;                    // apply: (23)–(24) so far
+  std::vector<std::size_t>& touched;     // apply: gas particles given a force (their (23) is redone)
+};
+
+class Boundary {
+ public:
+  Boundary(std::shared_ptr<const Scene> scene, int axis, int side);
+  virtual ~Boundary() = default;
+  virtual BoundaryKind kind() const = 0;
+
+  int axis() const { return axis_; }
+  int side() const { return side_; }
+  double plane() const { return plane_; }
+  double outward() const { return side_ == 0 ? -1.0 : 1.0; }
+  // Beyond this side's plane, on the outer side.
+  bool beyond(const double* x) const { return side_ == 0 ? x[axis_] < plane_ : x[axis_] > plane_; }
+
+  virtual void create_particles(BoundarySetup&) {}
+  // The halo index range [begin, end) of the particles create_particles added there.
+  void set_halo_range(std::size_t begin, std::size_t end) {
+    halo_begin_ = begin;
+    halo_end_ = end;
+  }
+  // Which of (23) (limit_force = 1) and (24) (limit_signal = 2) the states of its particles
+  // (its halo particles and the state particles it owns) bound.
+  virtual std::uint8_t step_criteria() const { return 0; }
+
+  virtual void prepare(Evaluation&) {}
+  virtual void apply(Evaluation&) {}
+
+  virtual bool changes_particle_set() const { return false; }
+  // A gas particle at x (D components) that this boundary acts on.
+  virtual bool acts_on_gas(const double*) const { return false; }
+  // One of its own particles at x that it acts on.
+  virtual bool acts_on_own(const double*) const { return false; }
+  // What replaces p in the next particle set (appended to out: nothing if removed).
+  virtual void act_on_gas(ParticleRecord p, std::vector<ParticleRecord>& out, std::int64_t&) { out.push_back(p); }
+  virtual void act_on_own(ParticleRecord p, std::vector<ParticleRecord>& out, std::int64_t&) { out.push_back(p); }
+
+ protected:
+  std::shared_ptr<const Scene> scene_;
+  int axis_, side_;
+  double plane_;
+  std::size_t halo_begin_ = 0, halo_end_ = 0;
+};
+
+// The object of a kind with behaviour (registry's needs_object), for one side.
+std::unique_ptr<Boundary> make_boundary(BoundaryKind kind, std::shared_ptr<const Scene> scene, int axis, int side);
+
+// Shared geometry of boundary lattices (lattice.cpp).
+// The region whose box touches side `side` of axis `axis` (the gas next to a wall).
+const Region& region_at_side(const Scene& scene, int axis, int side);
+// The region containing x (the first; the first region if none).
+const Region& region_at(const Scene& scene, const std::array<double, 3>& x);
+// One lattice layer normal to axis a at coordinate `at`: tangentially the cell centres of the
+// domain's extent with spacing ≈ tangential_spacing; `spacing` the layer's normal thickness
+// (its particles' volume is spacing × the tangential cell); state ρ, E of `state`, velocity
+// zero if at_rest; new ids.
+void add_layer(std::vector<ParticleRecord>& out, const Scene& scene, const EquationOfState& eos, int a, double at,
+               double spacing, double tangential_spacing, double density, const GasState& state, ParticleKind kind,
+               bool at_rest, std::int64_t& next_id, int owner);
+// Lattice of an inflow or buffer zone of density ρ: tangential spacing (m/ρ)^(1/D) fitted to
+// the domain, normal spacing such that a particle has exactly the gas particles' mass m (the
+// particle flux through the zone then matches the gas lattice's). Returns {normal, tangential}.
+std::pair<double, double> zone_spacing(const Scene& scene, int a, double m, double rho);
+// Layers of a zone: enough to fill the kernel support (⌈support/Δx⌉).
+int zone_layers(const PhysicsParameters& params, double spacing);
+
+}  // namespace sphark::boundary

@@ -1,0 +1,52 @@
+// The pair sums of one Rhs evaluation (internal to the library): the traversal that finds
+// every pair within the kernel support and adds up the pair terms of
+// include/sphark/hydro/pair_terms.hpp. It knows no boundary kinds: it sees particles it
+// writes derivatives for (the state's) and read-only ones (the halo: walls), the halo first in
+// its index order.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+
+#include "sphark/hydro/system.hpp"
+
+namespace sphark::hydro {
+
+// Criteria of (22)–(24) a particle's state bounds (PairInput::limit_mask).
+enum LimitCriteria : std::uint8_t { limit_none = 0, limit_force = 1, limit_signal = 2, limit_both = 3 };
+
+struct PairInput {
+  // Read-only particles (index 0 … n_halo − 1): D values per particle for position/velocity.
+  std::size_t n_halo = 0;
+  const double *halo_position = nullptr, *halo_velocity = nullptr, *halo_density = nullptr,
+               *halo_energy = nullptr, *halo_mass = nullptr;
+  // The state's particles (index n_halo … n_halo + n − 1), in the state's blocks.
+  std::size_t n = 0;
+  const double *position = nullptr, *velocity = nullptr, *density = nullptr, *energy = nullptr, *mass = nullptr;
+  // Per index (halo first): which of (23) and (24) the particle's state bounds; null: all, both.
+  const std::uint8_t* limit_mask = nullptr;
+};
+
+struct PairOutput {
+  // Derivatives of the state's particles, in the state's blocks: dr/dt = u, du/dt (9) with the
+  // external forces, dρ/dt (7), dE/dt (8).
+  double *dposition = nullptr, *dvelocity = nullptr, *ddensity = nullptr, *denergy = nullptr;
+  // dρ/dt and dE/dt of the halo particles (null: not wanted).
+  double *halo_ddensity = nullptr, *halo_denergy = nullptr;
+  StepLimits limits;  // (23)–(24) over the particles the mask selects
+};
+
+class PairLoop {
+ public:
+  virtual ~PairLoop() = default;
+  virtual void evaluate(const PairInput& in, PairOutput& out, int threads) = 0;
+  RhsTimings timings;  // build, pair loop and scatter seconds (total is the caller's)
+};
+
+// The compiled specialisation for these parameters: the kernel, the dimension, the features
+// (viscosity, a wrapping axis) and the instruction set (AVX2 + FMA when the CPU has them;
+// SPHARK_KERNEL=baseline in the environment forces the portable build).
+std::unique_ptr<PairLoop> make_pair_loop(const PhysicsParameters& params);
+
+}  // namespace sphark::hydro

@@ -1,0 +1,267 @@
+// The SPH system of a scene (include/sphark/hydro/system.hpp): the state check, the boundaries
+// around the pair sums, and the between-step actions.
+#include "sphark/hydro/system.hpp"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <string>
+
+#include "../boundary/boundary.hpp"
+#include "pair_loop.hpp"
+
+namespace sphark {
+
+using Clock = std::chrono::steady_clock;
+
+SphSystem::SphSystem(PhysicsParameters params, ParticleConstants constants)
+    : SphSystem(std::move(params), std::move(constants), StateLayout{}, Halo{}, {}, {}, {}, 0) {}
+
+SphSystem::SphSystem(PhysicsParameters params, ParticleConstants constants, StateLayout layout, Halo halo,
+                     std::vector<ParticleKind> kinds, std::vector<int> owners,
+                     std::vector<std::unique_ptr<boundary::Boundary>> boundaries, std::int64_t next_id)
+    : params_(std::move(params)),
+      particles_(std::move(constants)),
+      layout_(layout),
+      halo_(std::move(halo)),
+      kinds_(std::move(kinds)),
+      owners_(std::move(owners)),
+      boundaries_(std::move(boundaries)),
+      next_id_(next_id) {
+  if (particles_.mass.size() != particles_.id.size())
+    throw std::invalid_argument("SphSystem: mass and id arrays differ in length");
+  if (!(params_.h > 0.0)) throw std::invalid_argument("SphSystem: smoothing length h must be > 0");
+  layout_.dimension = params_.dimension;
+  layout_.n = particles_.mass.size();
+  for (std::size_t k = 0; k < halo_.size(); ++k)
+    if (halo_.kind[k] == ParticleKind::morris) morris_halo_.push_back(k);
+  layout_.n_wall = morris_halo_.size();
+  halo_drho_.assign(halo_.size(), 0.0);
+  halo_dene_.assign(halo_.size(), 0.0);
+  pairs_ = hydro::make_pair_loop(params_);
+  owned_.assign(boundaries_.size(), {});
+  for (std::size_t i = 0; i < owners_.size(); ++i)
+    if (owners_[i] >= 0) owned_[static_cast<std::size_t>(owners_[i])].push_back(i);
+}
+
+SphSystem::~SphSystem() = default;
+
+std::size_t SphSystem::gas_count() const {
+  if (kinds_.empty()) return layout_.n;
+  return static_cast<std::size_t>(std::count(kinds_.begin(), kinds_.end(), ParticleKind::gas));
+}
+
+void SphSystem::set_particles(ParticleConstants c) {
+  if (has_boundaries())
+    throw std::logic_error("set_particles: the particles of a system with boundaries change only by update_particle_set");
+  if (c.mass.size() != c.id.size()) throw std::invalid_argument("set_particles: mass and id arrays differ in length");
+  particles_ = std::move(c);
+  layout_.n = particles_.mass.size();
+}
+
+RhsTimings SphSystem::timings() const {
+  RhsTimings t = pairs_->timings;
+  t.total_seconds = other_seconds_;
+  return t;
+}
+
+void SphSystem::reset_timings() {
+  pairs_->timings = {};
+  other_seconds_ = 0.0;
+}
+
+// A state the equations cannot take (SUNDIALS: recoverable, > 0). The Morris wall particles
+// come first, then the state's particles, in the order of the pair sums; the lowest index is
+// reported, so the message does not depend on the thread count.
+int SphSystem::check_state(double t, const double* y) {
+  const ConstStateView v(y, layout_);
+  const int D = params_.dimension;
+  for (std::size_t k = 0; k < layout_.n_wall; ++k) {
+    const double rho = v.wall_rho(k), ene = v.wall_e(k);
+    if (rho > 0.0 && ene >= 0.0 && std::isfinite(rho) && std::isfinite(ene)) continue;
+    std::string why = !(rho > 0.0) ? "density " + std::to_string(rho) + " <= 0"
+                                   : "internal energy " + std::to_string(ene) + " < 0";
+    if (!std::isfinite(rho) || !std::isfinite(ene)) why = "non-finite density or energy";
+    failure_ = RhsFailure{t, halo_.id[morris_halo_[k]], why + " (Morris wall particle)"};
+    return 1;
+  }
+  const std::size_t n = layout_.n;
+  const std::size_t n_all = n + halo_.size();
+  const int nthreads = n_all < 4096 ? 1 : threads_ > 0 ? threads_ : omp_get_max_threads();
+  const double* pos = v.positions().data();
+  const double* vel = v.velocities().data();
+  const double* rho = v.densities().data();
+  const double* ene = v.energies().data();
+  std::size_t bad = n;
+#pragma omp parallel for num_threads(nthreads) reduction(min : bad) schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    bool ok = rho[i] > 0.0 && ene[i] >= 0.0 && std::isfinite(rho[i]) && std::isfinite(ene[i]);
+    for (int d = 0; d < D; ++d) ok = ok && std::isfinite(pos[i * D + d]) && std::isfinite(vel[i * D + d]);
+    if (!ok && i < bad) bad = i;
+  }
+  if (bad < n) {
+    std::string why = !(rho[bad] > 0.0)   ? "density " + std::to_string(rho[bad]) + " <= 0"
+                      : !(ene[bad] >= 0.0) ? "internal energy " + std::to_string(ene[bad]) + " < 0"
+                                           : "non-finite position, velocity, density or energy";
+    if (!std::isfinite(rho[bad]) || !std::isfinite(ene[bad])) why = "non-finite density or energy";
+    failure_ = RhsFailure{t, particles_.id[bad], why};
+    return 1;
+  }
+  return 0;
+}
+
+int SphSystem::evaluate(double t, const double* y, double* ydot) {
+  const auto t0 = Clock::now();
+  if (const int flag = check_state(t, y); flag != 0) return flag;
+  const ConstStateView v(y, layout_);
+  const StateView dv(ydot, layout_);
+  for (std::size_t k = 0; k < morris_halo_.size(); ++k) {
+    halo_.density[morris_halo_[k]] = v.wall_rho(k);
+    halo_.energy[morris_halo_[k]] = v.wall_e(k);
+  }
+  StepLimits limits;
+  touched_.clear();
+  boundary::Evaluation ev{params_, v, kinds_, particles_.mass, {}, halo_, dv, limits, touched_};
+  for (std::size_t b = 0; b < boundaries_.size(); ++b) {
+    ev.owned = owned_[b];
+    boundaries_[b]->prepare(ev);
+  }
+
+  hydro::PairInput in;
+  in.n_halo = halo_.size();
+  in.halo_position = halo_.position.data();
+  in.halo_velocity = halo_.velocity.data();
+  in.halo_density = halo_.density.data();
+  in.halo_energy = halo_.energy.data();
+  in.halo_mass = halo_.mass.data();
+  in.n = layout_.n;
+  in.position = v.positions().data();
+  in.velocity = v.velocities().data();
+  in.density = v.densities().data();
+  in.energy = v.energies().data();
+  in.mass = particles_.mass.data();
+  in.limit_mask = limit_mask_.empty() ? nullptr : limit_mask_.data();
+  hydro::PairOutput out;
+  out.dposition = dv.positions().data();
+  out.dvelocity = dv.velocities().data();
+  out.ddensity = dv.densities().data();
+  out.denergy = dv.energies().data();
+  out.halo_ddensity = halo_drho_.data();
+  out.halo_denergy = halo_dene_.data();
+  pairs_->evaluate(in, out, threads_);
+  limits = out.limits;
+
+  // The Morris particles' ρ and E evolve by (7)–(8): their sums go to the state's wall block.
+  for (std::size_t k = 0; k < morris_halo_.size(); ++k) {
+    dv.wall_rho(k) = halo_drho_[morris_halo_[k]];
+    dv.wall_e(k) = halo_dene_[morris_halo_[k]];
+  }
+  for (std::size_t b = 0; b < boundaries_.size(); ++b) {
+    ev.owned = owned_[b];
+    boundaries_[b]->apply(ev);
+  }
+  // (23) again for the gas particles a boundary force acted on.
+  const int D = params_.dimension;
+  for (std::size_t i : touched_) {
+    double a2 = 0.0;
+    for (int d = 0; d < D; ++d) a2 += dv.u(i, d) * dv.u(i, d);
+    if (a2 > 0.0) limits.force_dt = std::min(limits.force_dt, std::sqrt(params_.h / std::sqrt(a2)));
+  }
+
+  limits_ = limits;
+  failure_.reset();
+  ++evaluations_;
+  other_seconds_ += std::chrono::duration<double>(Clock::now() - t0).count();
+  return 0;
+}
+
+bool SphSystem::has_particle_actions() const {
+  for (const auto& b : boundaries_)
+    if (b->changes_particle_set()) return true;
+  return false;
+}
+
+std::optional<std::vector<double>> SphSystem::update_particle_set(double, std::span<const double> y) {
+  if (!has_particle_actions()) return std::nullopt;
+  if (y.size() != layout_.size())
+    throw std::invalid_argument("update_particle_set: the state has " + std::to_string(y.size()) +
+                                " values, the system " + std::to_string(layout_.size()));
+  const ConstStateView v(y.data(), layout_);
+  const int D = params_.dimension;
+  auto gas_action = [&](const double* x) -> boundary::Boundary* {
+    for (const auto& b : boundaries_)
+      if (b->changes_particle_set() && b->acts_on_gas(x)) return b.get();
+    return nullptr;
+  };
+  // Quick scan: does any particle need an action?
+  bool act = false;
+  for (std::size_t i = 0; i < layout_.n && !act; ++i) {
+    const double* x = v.position(i);
+    act = owners_[i] >= 0 ? boundaries_[static_cast<std::size_t>(owners_[i])]->acts_on_own(x)
+                          : kinds_[i] == ParticleKind::gas && gas_action(x) != nullptr;
+  }
+  if (!act) return std::nullopt;
+
+  std::vector<boundary::ParticleRecord> next;
+  next.reserve(layout_.n + 16);
+  for (std::size_t i = 0; i < layout_.n; ++i) {
+    boundary::ParticleRecord p;
+    for (int d = 0; d < D; ++d) {
+      p.x[d] = v.x(i, d);
+      p.u[d] = v.u(i, d);
+    }
+    p.rho = v.rho(i);
+    p.e = v.e(i);
+    p.m = particles_.mass[i];
+    p.id = particles_.id[i];
+    p.kind = kinds_[i];
+    p.owner = owners_[i];
+    if (p.owner >= 0) {
+      boundaries_[static_cast<std::size_t>(p.owner)]->act_on_own(p, next, next_id_);
+    } else if (boundary::Boundary* b = p.kind == ParticleKind::gas ? gas_action(p.x.data()) : nullptr) {
+      b->act_on_gas(p, next, next_id_);
+    } else {
+      next.push_back(p);
+    }
+  }
+  const std::vector<double> walls_rho(v.wall_densities().begin(), v.wall_densities().end());
+  const std::vector<double> walls_e(v.wall_energies().begin(), v.wall_energies().end());
+  rebuild(next);
+  std::vector<double> out(layout_.size());
+  StateView w(out.data(), layout_);
+  for (std::size_t i = 0; i < next.size(); ++i) {
+    for (int d = 0; d < D; ++d) {
+      w.x(i, d) = next[i].x[d];
+      w.u(i, d) = next[i].u[d];
+    }
+    w.rho(i) = next[i].rho;
+    w.e(i) = next[i].e;
+  }
+  std::copy(walls_rho.begin(), walls_rho.end(), w.wall_densities().begin());
+  std::copy(walls_e.begin(), walls_e.end(), w.wall_energies().begin());
+  return out;
+}
+
+void SphSystem::rebuild(const std::vector<boundary::ParticleRecord>& ps) {
+  particles_.mass.resize(ps.size());
+  particles_.id.resize(ps.size());
+  kinds_.resize(ps.size());
+  owners_.resize(ps.size());
+  for (auto& o : owned_) o.clear();
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    particles_.mass[i] = ps[i].m;
+    particles_.id[i] = ps[i].id;
+    kinds_[i] = ps[i].kind;
+    owners_[i] = ps[i].owner;
+    if (ps[i].owner >= 0) owned_[static_cast<std::size_t>(ps[i].owner)].push_back(i);
+  }
+  layout_.n = ps.size();
+}
+
+std::unique_ptr<SphSystem> make_system(PhysicsParameters params, ParticleConstants constants) {
+  return std::make_unique<SphSystem>(std::move(params), std::move(constants));
+}
+
+}  // namespace sphark

@@ -9,6 +9,11 @@
 #include <cstring>
 #include <numbers>
 
+#include <sundials/sundials_config.h>  // SUNDIALS_VERSION_MAJOR/MINOR (the FSAL defect)
+#if !defined(SUNDIALS_VERSION_MAJOR) || !defined(SUNDIALS_VERSION_MINOR)
+#error "sundials_config.h defines no SUNDIALS_VERSION_MAJOR/MINOR: fsal_defect_workaround cannot tell the version"
+#endif
+
 #include "sphark/integrate/integrator.hpp"
 #include "sphark/rhs.hpp"
 #include "support.hpp"
@@ -101,9 +106,17 @@ BOOST_AUTO_TEST_CASE(fsal_defect_workaround) {
 
   auto broken = make_arkode(arkode_fixed("ARKODE_HEUN_EULER_2_1_2", 1.0), ode, y0, 0.0, ArkodeOptions{false});
   const auto without = integrate(*broken, t_end);
+  // Whether ERKStep without the workaround is wrong depends on the SUNDIALS found (CMake takes
+  // any >= 6.4): the defect is fixed in 6.7.0 (its changelog: "methods with c_s = 1 but
+  // a_{s,j} != b_j were incorrectly treated as having the first same as last property").
+#if SUNDIALS_VERSION_MAJOR < 6 || (SUNDIALS_VERSION_MAJOR == 6 && SUNDIALS_VERSION_MINOR < 7)
   // The defect: the stale stage makes the result differ from Heun by far more than round-off
   // (measured: ~1e-4 relative here, i.e. first-order error).
   BOOST_TEST(max_rel_diff(without, exact_heun) > 1e-6);
+#else
+  // A fixed ERKStep is Heun without help: the same round-off bound as with the workaround.
+  BOOST_TEST(max_rel_diff(without, exact_heun) < 1e-13);
+#endif
 }
 
 // Every table whose last stage time is 1 is affected; a truly FSAL table (Dormand–Prince) and

@@ -4,7 +4,10 @@ and unwritable outputs, a run killed with SIGKILL, restart, blow-ups, logs.
 
     cli_tests.py SPHARK_EXE SOURCE_DIR TEST_NAME
 
-Each test works in a fresh temporary directory and fails with a message (exit 1).
+Each test works in a fresh temporary directory and fails with a message (exit 1). With
+SPHARK_CLI_KEEP_GOING set in the environment a failure does not stop the test: it goes on,
+reports every failure (and any exception that follows from one) at the end and still exits 1;
+PASS is printed only by a test without failures.
 Needs Debian's /usr/bin/python3 with h5py and numpy.
 """
 import os
@@ -14,6 +17,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import traceback
 
 import h5py
 import numpy as np
@@ -24,9 +28,14 @@ SMALL = ["--set", "particles.count=200"]
 FIELDS = ["position", "velocity", "density", "internal_energy", "pressure", "mass", "id"]
 
 
+KEEP_GOING = bool(os.environ.get("SPHARK_CLI_KEEP_GOING"))
+FAILURES = []  # every fail() message, in order (the summary of a keep-going run)
+
+
 def fail(msg):
-    print("FAIL: " + msg)
-    if not os.environ.get("SPHARK_CLI_KEEP_GOING"):
+    print("FAIL: " + msg, flush=True)
+    FAILURES.append(msg)
+    if not KEEP_GOING:
         sys.exit(1)
 
 
@@ -377,5 +386,18 @@ def test_plot_profiles(tmp):
 
 if __name__ == "__main__":
     with tempfile.TemporaryDirectory(prefix="sphark-cli-") as tmp:
-        globals()["test_" + NAME](tmp)
+        try:
+            globals()["test_" + NAME](tmp)
+        except Exception:
+            # Keep going: a failure often makes the code after it raise (an empty list, a
+            # missing file); that is reported as one more failure, not as a pass.
+            if not KEEP_GOING:
+                raise
+            traceback.print_exc()
+            FAILURES.append("exception: %s" % traceback.format_exc().strip().splitlines()[-1])
+    if FAILURES:
+        print("%s: %d failure(s):" % (NAME, len(FAILURES)))
+        for f in FAILURES:
+            print("  " + f)
+        sys.exit(1)
     print("PASS", NAME)

@@ -10,14 +10,15 @@ reports every failure (and any exception that follows from one) at the end and s
 PASS is printed only by a test without failures.
 Needs Debian's /usr/bin/python3 with h5py and numpy.
 """
+import fcntl
 import os
 import re
 import signal
 import subprocess
 import sys
 import tempfile
-import time
 import traceback
+import xml.etree.ElementTree as ET
 
 import h5py
 import numpy as np
@@ -148,59 +149,154 @@ def test_overwrite(tmp):
     print("with --force: exit 0, file replaced")
 
 
+def run_reading_stderr(args, cwd, stop):
+    """Runs `sphark run ARGS` and reads its stderr line by line; at the first line for which
+    stop(line) is true the run is killed (SIGKILL). Returns (exit status, or None if killed,
+    stderr lines read). No clock: only what the run writes decides."""
+    p = subprocess.Popen([SPHARK, "run"] + args, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+                         text=True)
+    lines = []
+    for line in p.stderr:
+        lines.append(line)
+        if stop(line):
+            p.kill()
+            p.wait()
+            p.stderr.close()
+            return None, lines
+    p.wait()
+    p.stderr.close()
+    return p.returncode, lines
+
+
+def is_step_line(line):
+    return line.startswith("step ")  # --verbose: "step N t = ... dt = ..." after every step
+
+
+def tree(top):
+    """{relative path: (is a directory, size)} of everything below top."""
+    out = {}
+    for root, dirs, files in os.walk(top):
+        for name in dirs + files:
+            path = os.path.join(root, name)
+            out[os.path.relpath(path, top)] = (os.path.isdir(path), os.path.getsize(path))
+    return out
+
+
 def test_unwritable_output(tmp):
-    # A directory that does not exist, and a path below a regular file: both fail at once
-    # (before any step: a long run must not be lost at its end), exit 3, nothing created.
+    # A directory that does not exist, and a path below a regular file: both must fail before
+    # the first step (a long run must not be lost at its end): exit 3, the message names the
+    # path, nothing is created. "Before the first step" is observed, not timed: with --verbose
+    # the run writes a line after every step, and the run is killed at the first such line
+    # (which fails the test). The run goes to t = 10 (thousands of steps), so a run that did
+    # not check its output first could not pass by finishing: any run that steps is caught at
+    # its first step line, long before it could end.
     blocker = os.path.join(tmp, "file")
     open(blocker, "w").close()
+    args = ["-v"] + SMALL + ["--set", "output.times=[10.0]"]
+    # The same run with a writable output does log its steps (so the check below can fail).
+    code, lines = run_reading_stderr([CASE, "-o", os.path.join(tmp, "ok.h5")] + args, tmp, is_step_line)
+    if code is not None or not is_step_line(lines[-1]):
+        fail("control run (writable output): no step line before it ended with exit %s: %s" % (code, "".join(lines)))
+    print("control: with a writable output the run logs %r" % lines[-1].strip())
+    before = tree(tmp)
     for out in [os.path.join(tmp, "no", "such", "dir", "x.h5"), os.path.join(blocker, "x.h5")]:
-        t0 = time.time()
-        # 10^5 particles to t = 10 would take hours: the failure must come before the run.
-        code, _, err = run([CASE, "-o", out, "--set", "particles.count=100000", "--set", "output.times=[10.0]"], tmp,
-                           timeout=60)
-        dt = time.time() - t0
+        code, lines = run_reading_stderr([CASE, "-o", out] + args, tmp, is_step_line)
+        err = "".join(lines)
+        if code is None:
+            fail("%s: the run took a step instead of failing first: %s" % (out, err))
+            continue
         if code != 3 or out not in err:
             fail("%s: exit %d (expected 3), stderr: %s" % (out, code, err))
-        if dt > 20:
-            fail("%s: failed only after %.1f s" % (out, dt))
-        print("%s: exit 3 after %.2f s: %s" % (out, dt, err.strip().splitlines()[-1]))
+        if any(is_step_line(l) for l in lines):
+            fail("%s: steps logged before the failure: %s" % (out, err))
+        if tree(tmp) != before:
+            fail("%s: files created or changed: %s -> %s" % (out, before, tree(tmp)))
+        print("%s: exit 3 before any step, nothing created: %s" % (out, err.strip().splitlines()[-1]))
+def xmf_grids(path):
+    """The Uniform grids of an .xmf: [(name, time, step, [(DataItem Dimensions, "file:/path")])]."""
+    root = ET.parse(path).getroot()
+    grids = []
+    for g in root.iter("Grid"):
+        if g.get("GridType") != "Uniform":
+            continue
+        step = [i.get("Value") for i in g.iter("Information") if i.get("Name") == "step"]
+        items = [(d.get("Dimensions"), d.text.strip()) for d in g.iter("DataItem")]
+        grids.append((g.get("Name"), float(g.find("Time").get("Value")), int(step[0]), items))
+    return grids
 
 
 def test_sigkill(tmp):
     out = os.path.join(tmp, "killed.h5")
-    times = "[" + ",".join("%.3f" % (0.002 * k) for k in range(1, 2001)) + "]"  # t = 4: never finishes here
-    p = subprocess.Popen([SPHARK, "run", CASE, "-q", "-o", out, "--set", "particles.count=2000",
-                          "--set", "output.times=" + times], stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    # Kill when at least 5 snapshots are on disk (the .xmf is rewritten after each flush).
-    deadline = time.time() + 120
     xmf = out[:-3] + ".xmf"
-    while time.time() < deadline:
-        if os.path.exists(xmf) and open(xmf).read().count("<Grid ") - 1 >= 5:
+    # Why the run cannot end before the kill (no clock involved): the run's stderr is a pipe
+    # of a known capacity, filled by --verbose with a line (>= MIN_LINE bytes) after every
+    # step, and each snapshot follows a step. The test reads that pipe in CHUNK-byte reads and
+    # looks at the .xmf after each read; once it lists >= 5 snapshots it reads no more and
+    # kills. At the look before the last read fewer than 5 were listed, so at most 5 were
+    # written (one may be flushed but not yet listed); after it the run can write at most
+    # CHUNK + capacity bytes, i.e. that many / MIN_LINE more steps and snapshots (+ the one
+    # whose line blocks), before a write to the full pipe blocks it. The schedule has more
+    # output times than that bound, so the run is alive (running or blocked) when killed.
+    MIN_LINE, CHUNK = len("step 1 t = 0 dt = 0\n"), 4096
+    r, w = os.pipe()
+    try:
+        fcntl.fcntl(w, fcntl.F_SETPIPE_SZ, 4096)  # Linux: the smallest pipe (one page)
+    except (AttributeError, OSError):
+        pass  # the default capacity, read back below
+    capacity = fcntl.fcntl(w, fcntl.F_GETPIPE_SZ) if hasattr(fcntl, "F_GETPIPE_SZ") else 1 << 16
+    most_written = 5 + (CHUNK + capacity) // MIN_LINE + 1
+    count = max(2000, most_written + 1)  # output times t = 0.002 k, k = 1 .. count
+    times = "[" + ",".join("%.3f" % (0.002 * k) for k in range(1, count + 1)) + "]"
+    p = subprocess.Popen([SPHARK, "run", CASE, "-v", "-o", out] + SMALL + ["--set", "output.times=" + times],
+                         stdout=subprocess.DEVNULL, stderr=w)
+    os.close(w)
+    listed = 0
+    while listed < 5:
+        if not os.read(r, CHUNK):
+            p.wait()
+            fail("the run ended (exit %s) before it was killed, with %d snapshots listed" % (p.returncode, listed))
             break
-        if p.poll() is not None:
-            fail("the run ended before it was killed: %s" % p.stderr.read().decode())
-        time.sleep(0.05)
-    time.sleep(0.3)  # mid-way through writing something, most likely
+        if os.path.exists(xmf):  # replaced atomically (rename) after each flushed snapshot
+            listed = len(xmf_grids(xmf))
     p.send_signal(signal.SIGKILL)
     p.wait()
+    os.close(r)
     if p.returncode != -signal.SIGKILL:
         fail("child not killed by SIGKILL: %s" % p.returncode)
-    snaps = snapshots(out)  # opens without h5clear
-    xmf_grids = open(xmf).read().count("<Grid ") - 1
-    if len(snaps) < 5:
-        fail("only %d snapshots readable" % len(snaps))
+    grids = xmf_grids(xmf)
+    # Every snapshot in the file (the .xmf's and at most one flushed after its last rewrite)
+    # reads back whole, without h5clear.
+    snaps = snapshots(out)
+    n = int(SMALL[1].split("=")[1])
+    if not len(grids) <= len(snaps) <= min(len(grids) + 1, most_written):
+        fail("the .xmf lists %d snapshots, the file has %d (at most %d can be written)" %
+             (len(grids), len(snaps), most_written))
     for k, (t, step, d) in enumerate(snaps):
-        if abs(t - 0.002 * k) > 1e-12 or len(d["density"]) != 2000 or not np.all(np.isfinite(d["density"])):
+        if abs(t - 0.002 * k) > 1e-12 or len(d["density"]) != n or not np.all(np.isfinite(d["density"])):
             fail("snapshot %d: t = %g, %d particles" % (k, t, len(d["density"])))
-    if xmf_grids > len(snaps):
-        fail("the .xmf lists %d snapshots, the file has %d" % (xmf_grids, len(snaps)))
+    # Each snapshot the .xmf lists is in the file as the .xmf describes it: its group with
+    # that time and step, and every dataset it names, with the dimensions it gives.
+    base = os.path.basename(out)
     with h5py.File(out, "r") as f:
+        for name, t, step, items in grids:
+            g = f["snapshots"].get(name)
+            if g is None or float(g.attrs["time"]) != t or int(g.attrs["step"]) != step:
+                fail(".xmf grid %s (t = %r, step %d) is not in the file as such" % (name, t, step))
+                continue
+            for dims, ref in items:
+                h5name, _, dset = ref.partition(":")
+                shape = tuple(int(x) for x in dims.split())
+                if h5name != base or dset not in f or f[dset].shape != shape:
+                    fail(".xmf grid %s: %s (%s) is not in the file with that shape" % (name, ref, dims))
+                else:
+                    f[dset][()]  # and reads
         k = len(f["diagnostics/time"])
         last = snaps[-1][1]
         if k < last:
             fail("diagnostics: %d rows, last snapshot at step %d" % (k, last))
-    print("killed after %d snapshots on disk (xmf lists %d), last at t = %g step %d; %d diagnostics rows" %
-          (len(snaps), xmf_grids, snaps[-1][0], snaps[-1][1], k))
+    print("killed with %d snapshots listed in the .xmf (%d in the file, at most %d writable; pipe %d bytes), "
+          "last at t = %g step %d; %d diagnostics rows" %
+          (len(grids), len(snaps), most_written, capacity, snaps[-1][0], snaps[-1][1], k))
 
 
 def restart_test(tmp, sets, bitwise):

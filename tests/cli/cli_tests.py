@@ -319,7 +319,10 @@ def restart_test(tmp, sets, bitwise):
         fail("restart from snapshot 0: exit %d: %s" % (code, err))
     full = {t: (s, d) for t, s, d in snapshots(os.path.join(tmp, "full.h5"))}
     worst = 0.0
-    for name, expect_times in [("second.h5", [0.05, 0.1, 0.15]), ("from0.h5", [0.0, 0.05, 0.1, 0.15])]:
+    # From snapshot 0 (t = 0) even the adaptive integrator starts exactly as the uninterrupted
+    # run did (a new ERKStep on the same state at the same time): bitwise in every mode.
+    for name, expect_times, exact in [("second.h5", [0.05, 0.1, 0.15], bitwise),
+                                      ("from0.h5", [0.0, 0.05, 0.1, 0.15], True)]:
         got = snapshots(os.path.join(tmp, name))
         if [g[0] for g in got] != expect_times:
             fail("%s: snapshot times %s, expected %s" % (name, [g[0] for g in got], expect_times))
@@ -328,7 +331,7 @@ def restart_test(tmp, sets, bitwise):
             if step != fstep:
                 fail("%s t = %g: step %d, uninterrupted %d" % (name, t, step, fstep))
             for k in FIELDS:
-                if bitwise:
+                if exact:
                     if d[k].tobytes() != fd[k].tobytes():
                         fail("%s t = %g: %s differs from the uninterrupted run (max %g)" %
                              (name, t, k, np.max(np.abs(d[k] - fd[k]))))
@@ -358,9 +361,19 @@ def restart_test(tmp, sets, bitwise):
     if bitwise:
         print("restart: every snapshot, step and diagnostics row bitwise identical to the uninterrupted run")
     else:
-        print("adaptive restart: largest relative difference to the uninterrupted run %.3g" % worst)
-        if worst > 1e-2:
-            fail("adaptive restart differs by %g" % worst)
+        # Continued at t = 0.05, the adaptive run is not bitwise: the new ERKStep estimates its
+        # first step afresh, where the uninterrupted one continues its step-size history, so
+        # the two take different steps until the next output time (the step counts still
+        # agree). Measured (200 particles, BS 4-2-3, rtol 1e-4): 1.356e-5 (velocity at
+        # t = 0.1; 4.7e-6 at t = 0.15), the same to 4 digits with the AVX2 and the baseline
+        # Rhs (SPHARK_KERNEL=baseline) and with 1 and 2 threads: round-off does not set it,
+        # the steps do. Bound: 3x the measured figure, room for another SUNDIALS release's
+        # first-step estimate and controller (6.7.0 moved them to SUNAdaptController) to choose
+        # different steps; it was 1e-2, 700x above what a correct restart gives.
+        print("adaptive restart: largest relative difference to the uninterrupted run %.4g "
+              "(bitwise from snapshot 0)" % worst)
+        if worst > 3 * 1.356e-5:
+            fail("adaptive restart differs by %g (measured 1.356e-5, bound 3x that)" % worst)
 
 
 def test_restart_rk2(tmp):

@@ -1,4 +1,6 @@
 // Tests of sphark::io: HDF5 snapshot/diagnostics output, the XDMF companion, the reader.
+#include <boost/property_tree/ptree.hpp>
+#include <boost/property_tree/xml_parser.hpp>
 #include <boost/test/unit_test.hpp>
 
 #include <hdf5.h>
@@ -9,6 +11,7 @@
 #include <atomic>
 #include <bit>
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -167,33 +170,6 @@ std::string read_text(const std::string& path) {
   return ss.str();
 }
 
-std::size_t count_occurrences(const std::string& text, const std::string& needle) {
-  std::size_t count = 0;
-  for (std::size_t pos = text.find(needle); pos != std::string::npos;
-       pos = text.find(needle, pos + needle.size())) {
-    ++count;
-  }
-  return count;
-}
-
-// The text of <Grid Name="name" ...> ... </Grid> in an XDMF document ("" if absent).
-std::string grid_element(const std::string& xmf, const std::string& name) {
-  const std::size_t start = xmf.find("<Grid Name=\"" + name + "\" GridType=\"Uniform\">");
-  if (start == std::string::npos) return {};
-  const std::size_t end = xmf.find("</Grid>", start);
-  if (end == std::string::npos) return {};
-  return xmf.substr(start, end - start);
-}
-
-// Value of the first XML attribute `attr="..."` in `text`.
-std::string xml_attribute(const std::string& text, const std::string& attr) {
-  const std::string key = attr + "=\"";
-  const std::size_t start = text.find(key);
-  if (start == std::string::npos) return {};
-  const std::size_t end = text.find('"', start + key.size());
-  return text.substr(start + key.size(), end - start - key.size());
-}
-
 template <class F>
 std::string thrown_message(F&& f) {
   try {
@@ -206,6 +182,183 @@ std::string thrown_message(F&& f) {
 
 bool contains(const std::string& haystack, const std::string& needle) {
   return haystack.find(needle) != std::string::npos;
+}
+
+// ---- The XDMF companion, parsed (Boost.PropertyTree's XML parser, header-only) ----------
+
+namespace pt = boost::property_tree;
+
+// The element children of `node` named `tag` (attributes and comments are children too).
+std::vector<const pt::ptree*> children(const pt::ptree& node, const std::string& tag) {
+  std::vector<const pt::ptree*> out;
+  for (const auto& [name, child] : node)
+    if (name == tag) out.push_back(&child);
+  return out;
+}
+
+std::string attribute_of(const pt::ptree& node, const std::string& name) {
+  return node.get<std::string>("<xmlattr>." + name, "<missing>");
+}
+
+// What one DataItem must say and what the HDF5 dataset it names must hold.
+struct ExpectedItem {
+  std::string dims;     // "n", "n D" or "n 3"
+  bool integer = false;  // NumberType Int (int64) or Float (double), Precision 8 either way
+  std::string dataset;  // path in the .h5
+  std::vector<std::uint64_t> bits;  // the values, bit for bit (doubles as their bits)
+};
+
+std::vector<std::uint64_t> int_bits(const std::vector<std::int64_t>& v) {
+  std::vector<std::uint64_t> b(v.size());
+  for (std::size_t i = 0; i < v.size(); ++i) b[i] = static_cast<std::uint64_t>(v[i]);
+  return b;
+}
+
+// The only DataItem below `parent`: its markup, and the dataset it names read back from `f`.
+void check_data_item_body(const pt::ptree& parent, const std::string& h5_basename, hid_t f,
+                          const ExpectedItem& want) {
+  const auto items = children(parent, "DataItem");
+  BOOST_TEST_REQUIRE(items.size() == 1u);
+  const pt::ptree& item = *items[0];
+  BOOST_TEST(attribute_of(item, "Dimensions") == want.dims);
+  BOOST_TEST(attribute_of(item, "NumberType") == (want.integer ? "Int" : "Float"));
+  BOOST_TEST(attribute_of(item, "Precision") == "8");
+  BOOST_TEST(attribute_of(item, "Format") == "HDF");
+  // The reference, unescaped by the parser: the basename, ':', the dataset of this grid.
+  BOOST_TEST_REQUIRE(item.data() == h5_basename + ":" + want.dataset);
+
+  const hid_t d = H5Dopen2(f, want.dataset.c_str(), H5P_DEFAULT);
+  BOOST_TEST_REQUIRE(d >= 0);
+  const hid_t space = H5Dget_space(d), type = H5Dget_type(d);
+  hsize_t extent[3] = {0, 0, 0};
+  const int rank = H5Sget_simple_extent_ndims(space);
+  std::string dims;
+  if (rank >= 1 && rank <= 3) {
+    H5Sget_simple_extent_dims(space, extent, nullptr);
+    for (int i = 0; i < rank; ++i) {
+      if (i > 0) dims += ' ';
+      dims += std::to_string(extent[i]);
+    }
+  }
+  BOOST_TEST(dims == want.dims);  // the dataset has the shape the XDMF gives
+  BOOST_TEST((H5Tget_class(type) == (want.integer ? H5T_INTEGER : H5T_FLOAT)));
+  BOOST_TEST(H5Tget_size(type) == 8u);
+  const auto count = static_cast<std::size_t>(H5Sget_simple_extent_npoints(space));
+  std::vector<std::uint64_t> got(count);
+  if (count == want.bits.size() && count > 0)
+    BOOST_TEST(H5Dread(d, want.integer ? H5T_NATIVE_INT64 : H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT,
+                       got.data()) >= 0);
+  H5Tclose(type);
+  H5Sclose(space);
+  H5Dclose(d);
+  BOOST_TEST_REQUIRE(count == want.bits.size());
+  BOOST_TEST(got == want.bits, boost::test_tools::per_element());
+}
+
+void check_data_item(const pt::ptree& parent, const std::string& h5_basename, hid_t f, const ExpectedItem& want) {
+  BOOST_TEST_CONTEXT("DataItem for " << want.dataset) { check_data_item_body(parent, h5_basename, f, want); }
+}
+
+// Parses the .xmf of `h5_path` and checks it against the snapshots written, in order: one
+// Uniform grid per snapshot in a Temporal collection, with the snapshot's name, time and
+// step, and every DataItem naming its own dataset of its own snapshot with the right
+// dimensions, whose values (read back from the .h5) are the ones written: the snapshot's
+// fields, the polyvertex connectivity 0..n-1 and, in 1-D, the positions padded to (x, 0, 0).
+void check_xdmf(const std::string& h5_path, int dim, const std::vector<ParticleArrays>& snaps) {
+  pt::ptree doc;
+  {
+    std::ifstream in(xdmf_path_for(h5_path));
+    BOOST_TEST_REQUIRE(in.good());
+    pt::read_xml(in, doc);  // throws on malformed XML (an unescaped '&', an unclosed tag)
+  }
+  const std::string base = fs::path(h5_path).filename().string();
+  const std::string D = std::to_string(dim);
+  BOOST_TEST_REQUIRE(children(doc, "Xdmf").size() == 1u);
+  const pt::ptree& xdmf = doc.get_child("Xdmf");
+  BOOST_TEST(attribute_of(xdmf, "Version") == "2.0");
+  BOOST_TEST_REQUIRE(children(xdmf, "Domain").size() == 1u);
+  const auto collections = children(xdmf.get_child("Domain"), "Grid");
+  BOOST_TEST_REQUIRE(collections.size() == 1u);
+  const pt::ptree& collection = *collections[0];
+  BOOST_TEST(attribute_of(collection, "GridType") == "Collection");
+  BOOST_TEST(attribute_of(collection, "CollectionType") == "Temporal");
+  const auto grids = children(collection, "Grid");
+  BOOST_TEST_REQUIRE(grids.size() == snaps.size());
+
+  const hid_t f = H5Fopen(h5_path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  BOOST_TEST_REQUIRE(f >= 0);
+  struct CloseFile {
+    hid_t f;
+    ~CloseFile() { H5Fclose(f); }
+  } close_file{f};
+  for (std::size_t k = 0; k < snaps.size(); ++k) {
+    const ParticleArrays& s = snaps[k];
+    const pt::ptree& grid = *grids[k];
+    char name_buf[32];
+    std::snprintf(name_buf, sizeof name_buf, "%06zu", k);
+    const std::string name = name_buf;
+    const std::string group = "/snapshots/" + name;
+    const std::string n = std::to_string(s.n);
+    BOOST_TEST_CONTEXT("grid " << k << " (" << name << ", n = " << n << ")") {
+      BOOST_TEST(attribute_of(grid, "Name") == name);
+      BOOST_TEST(attribute_of(grid, "GridType") == "Uniform");
+      const auto time = children(grid, "Time");
+      BOOST_TEST_REQUIRE(time.size() == 1u);
+      BOOST_TEST(bits(std::strtod(attribute_of(*time[0], "Value").c_str(), nullptr)) == bits(s.time));
+      const auto info = children(grid, "Information");
+      BOOST_TEST_REQUIRE(info.size() == 1u);
+      BOOST_TEST(attribute_of(*info[0], "Name") == "step");
+      BOOST_TEST(attribute_of(*info[0], "Value") == std::to_string(s.step));
+
+      const auto topology = children(grid, "Topology");
+      BOOST_TEST_REQUIRE(topology.size() == 1u);
+      BOOST_TEST(attribute_of(*topology[0], "TopologyType") == "Polyvertex");
+      BOOST_TEST(attribute_of(*topology[0], "NumberOfElements") == n);
+      std::vector<std::int64_t> connectivity(s.n);
+      for (std::size_t i = 0; i < s.n; ++i) connectivity[i] = static_cast<std::int64_t>(i);
+      check_data_item(*topology[0], base, f, {n, true, "/xdmf/connectivity_" + n, int_bits(connectivity)});
+
+      const auto geometry = children(grid, "Geometry");
+      BOOST_TEST_REQUIRE(geometry.size() == 1u);
+      BOOST_TEST(attribute_of(*geometry[0], "GeometryType") == (dim == 2 ? "XY" : "XYZ"));
+      if (dim == 1) {
+        // 1-D: the writer's extra n x 3 dataset, (x, +0, +0) per particle.
+        std::vector<double> xyz(3 * s.n, 0.0);
+        for (std::size_t i = 0; i < s.n; ++i) xyz[3 * i] = s.position[i];
+        check_data_item(*geometry[0], base, f, {n + " 3", false, "/xdmf/position_xyz/" + name, bits(xyz)});
+      } else {
+        check_data_item(*geometry[0], base, f, {n + " " + D, false, group + "/position", bits(s.position)});
+      }
+
+      struct Field {
+        const char* name;
+        const char* type;
+        ExpectedItem item;
+      };
+      const std::vector<Field> fields = {
+          // n x D also in 1-D (a Scalar attribute over the n x 1 dataset).
+          {"velocity", dim == 1 ? "Scalar" : "Vector", {n + " " + D, false, group + "/velocity", bits(s.velocity)}},
+          {"density", "Scalar", {n, false, group + "/density", bits(s.density)}},
+          {"internal_energy", "Scalar", {n, false, group + "/internal_energy", bits(s.internal_energy)}},
+          {"pressure", "Scalar", {n, false, group + "/pressure", bits(s.pressure)}},
+          {"mass", "Scalar", {n, false, group + "/mass", bits(s.mass)}},
+          {"id", "Scalar", {n, true, group + "/id", int_bits(s.id)}},
+      };
+      const auto attributes = children(grid, "Attribute");
+      BOOST_TEST(attributes.size() == fields.size());
+      for (const Field& field : fields) {
+        BOOST_TEST_CONTEXT("attribute " << field.name) {
+          std::vector<const pt::ptree*> found;
+          for (const pt::ptree* a : attributes)
+            if (attribute_of(*a, "Name") == field.name) found.push_back(a);
+          BOOST_TEST_REQUIRE(found.size() == 1u);
+          BOOST_TEST(attribute_of(*found[0], "AttributeType") == field.type);
+          BOOST_TEST(attribute_of(*found[0], "Center") == "Node");
+          check_data_item(*found[0], base, f, field.item);
+        }
+      }
+    }
+  }
 }
 
 // Runs `body` in a forked child that ends by SIGKILL (no destructors, no buffer flushing,
@@ -270,6 +423,7 @@ void round_trip(int dim) {
     BOOST_TEST_CONTEXT("snapshot " << i) { check_snapshot(out.snapshots[i], snaps[i]); }
   }
   check_diagnostics(out.diagnostics, rows, dim);
+  check_xdmf(path, dim, snaps);
 
   // Group names, straight from the file.
   const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
@@ -318,10 +472,7 @@ BOOST_FIXTURE_TEST_CASE(snapshot_without_particles, NoLeakedHandles) {
   check_snapshot(out.snapshots[2], none);
   BOOST_TEST(out.case_text.empty());
   BOOST_TEST(out.diagnostics.size() == 0u);
-  const std::string xmf = read_text(xdmf_path_for(path));
-  BOOST_TEST(xml_attribute(grid_element(xmf, "000000"), "NumberOfElements") == "0");
-  BOOST_TEST(xml_attribute(grid_element(xmf, "000001"), "NumberOfElements") == "4");
-  BOOST_TEST(xml_attribute(grid_element(xmf, "000002"), "NumberOfElements") == "0");
+  check_xdmf(path, 2, {none, some, none});  // zero-length datasets, connectivity_0 shared
 }
 
 BOOST_FIXTURE_TEST_CASE(refuses_to_overwrite_unless_asked, NoLeakedHandles) {
@@ -428,78 +579,26 @@ BOOST_FIXTURE_TEST_CASE(xdmf_lists_every_snapshot, NoLeakedHandles) {
     BOOST_TEST_CONTEXT("dimension " << dim) {
       TempDir dir;
       const std::string path = dir.file("sod & co.h5");
-      const std::vector<ParticleArrays> snaps = {ParticleArrays(dim, 5, 0),
-                                                 ParticleArrays(dim, 9, 1),
-                                                 ParticleArrays(dim, 2, 2)};
+      // The last has the first one's n: the two grids share /xdmf/connectivity_5.
+      const std::vector<ParticleArrays> snaps = {ParticleArrays(dim, 5, 0), ParticleArrays(dim, 9, 1),
+                                                 ParticleArrays(dim, 2, 2), ParticleArrays(dim, 5, 3)};
       SnapshotWriter w(path, dim, 1.4, "", false);
       BOOST_TEST(w.xdmf_path() == xdmf_path_for(path));
       BOOST_TEST(!fs::exists(w.xdmf_path()));  // written with the first snapshot
       for (std::size_t k = 0; k < snaps.size(); ++k) {
         w.write_snapshot(snaps[k].data());
-        // Rewritten after every snapshot, so it always lists exactly those written.
-        const std::string xmf = read_text(xdmf_path_for(path));
-        BOOST_TEST(count_occurrences(xmf, "GridType=\"Uniform\"") == k + 1);
-        BOOST_TEST(count_occurrences(xmf, "<Time ") == k + 1);
+        // Rewritten after every snapshot, so it always describes exactly those written
+        // (read while the writer still has the file open).
+        check_xdmf(path, dim, std::vector<ParticleArrays>(snaps.begin(), snaps.begin() + static_cast<long>(k) + 1));
       }
       w.close();
 
+      // The raw text: the reference by basename, XML-escaped; no directory anywhere.
       const std::string xmf = read_text(xdmf_path_for(path));
-      BOOST_TEST(contains(xmf, "<Xdmf Version=\"2.0\">"));
-      BOOST_TEST(contains(xmf, "CollectionType=\"Temporal\""));
-      BOOST_TEST(xmf.find("</Xdmf>") != std::string::npos);
-      BOOST_TEST(count_occurrences(xmf, "<Grid ") == snaps.size() + 1);  // + the collection
-      BOOST_TEST(count_occurrences(xmf, "</Grid>") == snaps.size() + 1);
-      // Relative reference by basename, XML-escaped; no directory anywhere.
       BOOST_TEST(contains(xmf, ">sod &amp; co.h5:/snapshots/000000/density</DataItem>"));
       BOOST_TEST(!contains(xmf, dir.file("")));
       BOOST_TEST(!contains(xmf, "sod & co"));
-      for (std::size_t k = 0; k < snaps.size(); ++k) {
-        const std::string name = "00000" + std::to_string(k);
-        const std::string grid = grid_element(xmf, name);
-        BOOST_TEST_REQUIRE(!grid.empty(), name);
-        BOOST_TEST(xml_attribute(grid, "NumberOfElements") == std::to_string(snaps[k].n));
-        const double t = std::strtod(xml_attribute(grid, "<Time Value").c_str(), nullptr);
-        BOOST_TEST(bits(t) == bits(snaps[k].time));
-        BOOST_TEST(contains(grid, "TopologyType=\"Polyvertex\""));
-        for (const char* attr : {"velocity", "density", "internal_energy", "pressure", "mass", "id"}) {
-          BOOST_TEST(contains(grid, "<Attribute Name=\"" + std::string(attr) + "\""), attr);
-        }
-        BOOST_TEST(count_occurrences(grid, "Center=\"Node\"") == 6u);
-        const std::string geometry = xml_attribute(grid, "GeometryType");
-        BOOST_TEST(geometry == (dim == 2 ? "XY" : "XYZ"));
-        if (dim == 1) {
-          BOOST_TEST(contains(grid, ":/xdmf/position_xyz/" + name + "<"));
-        } else {
-          BOOST_TEST(contains(grid, ":/snapshots/" + name + "/position<"));
-        }
-        BOOST_TEST(contains(grid, ":/xdmf/connectivity_" + std::to_string(snaps[k].n) + "<"));
-      }
-
-      // Every HDF5 dataset the XDMF names exists with the shape it claims.
-      const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-      BOOST_TEST_REQUIRE(f >= 0);
-      const std::string open_tag = "<DataItem Dimensions=\"";
-      for (std::size_t pos = xmf.find(open_tag); pos != std::string::npos;
-           pos = xmf.find(open_tag, pos + 1)) {
-        const std::string dims = xmf.substr(pos + open_tag.size(),
-                                            xmf.find('"', pos + open_tag.size()) - pos - open_tag.size());
-        const std::size_t colon = xmf.find(".h5:", pos);
-        const std::size_t end = xmf.find('<', colon);
-        const std::string dset = xmf.substr(colon + 4, end - colon - 4);
-        BOOST_TEST_CONTEXT(dset) {
-          const hid_t d = H5Dopen2(f, dset.c_str(), H5P_DEFAULT);
-          BOOST_TEST_REQUIRE(d >= 0);
-          const hid_t space = H5Dget_space(d);
-          hsize_t extent[3] = {0, 0, 0};
-          const int rank = H5Sget_simple_extent_dims(space, extent, nullptr);
-          std::string actual;
-          for (int i = 0; i < rank; ++i) actual += (i ? " " : "") + std::to_string(extent[i]);
-          BOOST_TEST(actual == dims);
-          H5Sclose(space);
-          H5Dclose(d);
-        }
-      }
-      H5Fclose(f);
+      check_xdmf(path, dim, snaps);
     }
   }
 }
@@ -583,9 +682,7 @@ BOOST_FIXTURE_TEST_CASE(snapshots_survive_sigkill, NoLeakedHandles) {
   check_snapshot(out.snapshots[0], a);
   check_snapshot(out.snapshots[1], b);
   check_diagnostics(out.diagnostics, 3, 2);
-  const std::string xmf = read_text(xdmf_path_for(path));
-  BOOST_TEST(count_occurrences(xmf, "GridType=\"Uniform\"") == 2u);
-  BOOST_TEST(contains(xmf, "</Xdmf>"));
+  check_xdmf(path, 2, {a, b});  // the companion as of the last snapshot, whole
 }
 
 BOOST_FIXTURE_TEST_CASE(flush_writes_buffered_diagnostics, NoLeakedHandles) {

@@ -78,3 +78,4 @@ endif()
 include(cmake/install.cmake)       # cmake --install: headers, library, CLI, find_package(sphark)
 include(cmake/fuzz.cmake)          # -DSPHARK_FUZZ=ON (clang): libFuzzer target fuzz_case
 include(cmake/extra_tests.cmake)   # CLI, restart, failure, install, ParaView tests
+include(cmake/capi_test.cmake)     # the C API's failures, from C (tests/capi/capi_errors.c)

@@ -282,12 +282,19 @@ static void rhs_failures(sphark_system* s) {
    * outcome is printed for the record. Once fixed: check(the child exited 0, ...). */
   fflush(stdout);
   const pid_t child = fork();
-  if (child == 0) _exit(rhs(0.0, vy, vydot, NULL) < 0 ? 0 : 1);
+  if (child == 0) _exit(rhs(0.0, vy, vydot, NULL) < 0 ? 0 : 42);
   int status = 0;
-  if (child > 0 && waitpid(child, &status, 0) == child)
-    printf("note: Rhs with NULL user data (not asserted, a known defect): %s\n",
-           WIFSIGNALED(status) ? (WTERMSIG(status) == SIGSEGV ? "killed by SIGSEGV" : "killed by a signal")
-           : WEXITSTATUS(status) == 0 ? "returned < 0 (fatal), as it should" : "returned >= 0");
+  if (child > 0 && waitpid(child, &status, 0) == child) {
+    if (WIFSIGNALED(status))
+      printf("note: Rhs with NULL user data (not asserted, a known defect): killed by signal %d%s\n",
+             WTERMSIG(status), WTERMSIG(status) == SIGSEGV ? " (SIGSEGV)" : "");
+    else
+      printf("note: Rhs with NULL user data (not asserted, a known defect): %s (exit status %d)\n",
+             WEXITSTATUS(status) == 0    ? "returned < 0 (fatal), as it should"
+             : WEXITSTATUS(status) == 42 ? "returned >= 0"
+                                         : "the process ended early (a sanitizer report?)",
+             WEXITSTATUS(status));
+  }
 
   N_VDestroy(shorter);
   N_VDestroy(vydot);

@@ -154,11 +154,12 @@ static void state_arguments(sphark_system* s) {
   provoke_other_error();
   check(sphark_get_state(s, NULL, n) == SPHARK_ERR_ARGUMENT, "sphark_get_state(NULL array): SPHARK_ERR_ARGUMENT");
   check_message("sphark_get_state", "sphark_get_state(NULL array)");
-  /* Library defect (reported, not asserted): the message of a NULL array with the right n
-   * reads "array of N values, the state has N" and does not say that the array is NULL. */
+  /* The message of a NULL array says so (with the right n the lengths alone would not). */
+  check_message("NULL array", "sphark_get_state(NULL array)");
   provoke_other_error();
   check(sphark_set_state(s, NULL, n, 1.0) == SPHARK_ERR_ARGUMENT, "sphark_set_state(NULL array): SPHARK_ERR_ARGUMENT");
   check_message("sphark_set_state", "sphark_set_state(NULL array)");
+  check_message("NULL array", "sphark_set_state(NULL array)");
 
   for (size_t k = 0; k < n; ++k) y[k] = -12345.0; /* a sentinel no state value is */
   snprintf(lengths, sizeof lengths, "array of %zu values, the state has %zu", n - 1, n);
@@ -277,24 +278,14 @@ static void rhs_failures(sphark_system* s) {
   check(rhs(0.0, shorter, vydot, data) < 0, "Rhs with a state vector one value short: < 0 (fatal)");
 
   /* sphark_rhs_user_data(NULL) is NULL; passing that NULL to the Rhs entry point (a solver
-   * that did not check) must not crash. Library defect (reported, not asserted): sphark::rhs
-   * dereferences the NULL user data (SIGSEGV). Probed in a child so that the run goes on; the
-   * outcome is printed for the record. Once fixed: check(the child exited 0, ...). */
+   * that did not check) must be a fatal error, not a crash. Run in a child so that a crash is
+   * reported as a failure of this check and the remaining checks still run. */
   fflush(stdout);
   const pid_t child = fork();
   if (child == 0) _exit(rhs(0.0, vy, vydot, NULL) < 0 ? 0 : 42);
   int status = 0;
-  if (child > 0 && waitpid(child, &status, 0) == child) {
-    if (WIFSIGNALED(status))
-      printf("note: Rhs with NULL user data (not asserted, a known defect): killed by signal %d%s\n",
-             WTERMSIG(status), WTERMSIG(status) == SIGSEGV ? " (SIGSEGV)" : "");
-    else
-      printf("note: Rhs with NULL user data (not asserted, a known defect): %s (exit status %d)\n",
-             WEXITSTATUS(status) == 0    ? "returned < 0 (fatal), as it should"
-             : WEXITSTATUS(status) == 42 ? "returned >= 0"
-                                         : "the process ended early (a sanitizer report?)",
-             WEXITSTATUS(status));
-  }
+  check(child > 0 && waitpid(child, &status, 0) == child && WIFEXITED(status) && WEXITSTATUS(status) == 0,
+        "Rhs with NULL user data: < 0 (fatal), no crash");
 
   N_VDestroy(shorter);
   N_VDestroy(vydot);

@@ -94,9 +94,9 @@ CaseRun run_case(const Scene& scene, int threads) {
 bool physical_state(const CaseRun& r) {
   for (double v : r.state)
     if (!std::isfinite(v)) return false;
-  const auto& l = r.layout;
-  for (std::size_t i = 0; i < l.n; ++i)
-    if (!(r.state[l.density() + i] > 0.0) || !(r.state[l.energy() + i] >= 0.0)) return false;
+  const ConstStateView y(r.state.data(), r.layout);
+  for (std::size_t i = 0; i < y.count(); ++i)
+    if (!(y.rho(i) > 0.0) || !(y.e(i) >= 0.0)) return false;
   return true;
 }
 
@@ -107,18 +107,16 @@ struct Differences {
 };
 // Mean over the particles whose reference x lies in the window of |q − q_ref| (same ids).
 Differences difference(const CaseRun& a, const CaseRun& ref, double wmin, double wmax) {
-  const auto& l = ref.layout;
-  const int D = l.dimension;
+  if (a.state.size() != ref.state.size()) return {NAN, NAN, NAN};
+  const ConstStateView x(a.state.data(), ref.layout), r(ref.state.data(), ref.layout);
   double dr = 0.0, du = 0.0, dx = 0.0;
   std::size_t count = 0;
-  if (a.state.size() != ref.state.size()) return {NAN, NAN, NAN};
-  for (std::size_t i = 0; i < l.n; ++i) {
-    const double x = ref.state[l.position() + i * D];
-    if (x < wmin || x > wmax) continue;
+  for (std::size_t i = 0; i < r.count(); ++i) {
+    if (r.x(i, 0) < wmin || r.x(i, 0) > wmax) continue;
     ++count;
-    dr += std::abs(a.state[l.density() + i] - ref.state[l.density() + i]);
-    du += std::abs(a.state[l.velocity() + i * D] - ref.state[l.velocity() + i * D]);
-    dx += std::abs(a.state[l.position() + i * D] - x);
+    dr += std::abs(x.rho(i) - r.rho(i));
+    du += std::abs(x.u(i, 0) - r.u(i, 0));
+    dx += std::abs(x.x(i, 0) - r.x(i, 0));
   }
   if (count == 0) return {NAN, NAN, NAN};
   return {dr / double(count), du / double(count), dx / double(count)};

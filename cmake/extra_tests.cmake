@@ -34,4 +34,8 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND CMAKE_SYSTEM_PROCESSOR MATCHES 
   add_test(NAME build_isa_symbols
            COMMAND ${PROJECT_SOURCE_DIR}/tests/build/isa_symbols.sh ${PROJECT_BINARY_DIR}/CMakeFiles/sphark.dir/src/hydro)
   set_tests_properties(build_isa_symbols PROPERTIES LABELS "build" TIMEOUT 60)
+  # Every compiled pair loop vectorises its neighbour loop (tests/build/vectorised.sh).
+  add_test(NAME build_pair_loops_vectorised
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/build/vectorised.sh ${PROJECT_BINARY_DIR}/CMakeFiles/sphark.dir/src/hydro)
+  set_tests_properties(build_pair_loops_vectorised PROPERTIES LABELS "build" TIMEOUT 60)
 endif()

@@ -1,4 +1,5 @@
 // sphark bench rhs ...
+#include <algorithm>
 #include <fstream>
 #include <iostream>
 
@@ -9,6 +10,9 @@ namespace sphark::cli {
 namespace {
 
 namespace sb = ::sphark::bench;
+using ::sphark::KernelInfo;
+using ::sphark::KernelKind;
+using ::sphark::kernel_kinds;
 
 // With --features: the same particles with every optional feature off ("lean": the leanest
 // specialisation), each feature alone, and all together; the cost of a feature is its time
@@ -36,7 +40,8 @@ std::vector<sb::RhsCase> feature_cases(const sb::RhsCase& base) {
 }
 
 int bench_rhs_command(const std::vector<int>& dims, const std::vector<double>& counts, std::vector<int> threads,
-                      bool features, bool large, int repeats, const std::string& csv, const std::string& json) {
+                      const std::vector<KernelKind>& kernels, double h_factor, bool features, bool large, int repeats,
+                      const std::string& csv, const std::string& json) {
   std::vector<sb::RhsResult> results;
   std::cout << sb::csv_header() << "\n";
   if (threads.empty()) threads = {1, 2};
@@ -44,12 +49,15 @@ int bench_rhs_command(const std::vector<int>& dims, const std::vector<double>& c
     std::vector<double> ns = counts;
     if (large && d == 2) ns.push_back(1e7);
     for (double n : ns)
+      for (KernelKind k : kernels)
       for (int t : threads) {
         sb::RhsCase c;
         c.dimension = d;
         c.n = static_cast<std::size_t>(n);
         c.threads = t;
         c.repeats = repeats;
+        c.kernel = k;
+        c.h_factor = h_factor;
         const std::vector<sb::RhsCase> cases = features ? feature_cases(c) : std::vector<sb::RhsCase>{c};
         double lean_seconds = 0.0;
         for (const auto& cc : cases) {
@@ -75,6 +83,8 @@ Command add_bench_rhs(CLI::App& bench) {
   struct Options {
     std::vector<int> dims{1, 2, 3}, threads;
     std::vector<double> counts{1e3, 1e4, 1e5, 1e6};
+    std::vector<std::string> kernels{"cubic_spline"};
+    double h_factor = 1.3;
     bool features = false, large = false;
     int repeats = 0;
     std::string csv, json;
@@ -88,6 +98,10 @@ Command add_bench_rhs(CLI::App& bench) {
   brhs->add_option("--dims", o->dims, "Dimensions (default 1 2 3)");
   brhs->add_option("--counts", o->counts, "Particle counts (default 1e3 1e4 1e5 1e6)");
   brhs->add_option("--threads", o->threads, "Thread counts (default 1 2)");
+  std::string kernel_list;
+  for (const auto& k : kernel_kinds) kernel_list += (kernel_list.empty() ? "" : ", ") + std::string(k.name);
+  brhs->add_option("--kernels", o->kernels, "Kernels (default cubic_spline; any of " + kernel_list + ")");
+  brhs->add_option("--h-factor", o->h_factor, "h / lattice spacing (default 1.3)");
   brhs->add_flag("--features", o->features,
                  "Run each case as lean (viscosity, periodic seam, external force off), with each feature alone, "
                  "and with all; report the time relative to lean");
@@ -97,7 +111,17 @@ Command add_bench_rhs(CLI::App& bench) {
   brhs->add_option("--json", o->json, "Write the results as JSON");
   return [brhs, o]() -> int {
     if (!*brhs) return -1;
-    return bench_rhs_command(o->dims, o->counts, o->threads, o->features, o->large, o->repeats, o->csv, o->json);
+    std::vector<KernelKind> kernels;
+    for (const auto& name : o->kernels) {
+      const auto it = std::find_if(kernel_kinds.begin(), kernel_kinds.end(), [&](const KernelInfo& k) { return k.name == name; });
+      if (it == kernel_kinds.end()) {
+        std::cerr << "sphark bench rhs: --kernels " << name << ": unknown kernel\n";
+        return 2;
+      }
+      kernels.push_back(it->kind);
+    }
+    return bench_rhs_command(o->dims, o->counts, o->threads, kernels, o->h_factor, o->features, o->large, o->repeats,
+                             o->csv, o->json);
   };
 }
 

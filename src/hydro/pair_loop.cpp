@@ -9,17 +9,6 @@
 
 namespace sphark::hydro {
 
-#define SPHARK_DECLARE_PAIR_LOOPS(isa)                                       \
-  namespace isa {                                                            \
-  std::unique_ptr<PairLoop> make_cubic_spline(const PhysicsParameters& p);   \
-  std::unique_ptr<PairLoop> make_quintic_spline(const PhysicsParameters& p); \
-  std::unique_ptr<PairLoop> make_wendland_c2(const PhysicsParameters& p);    \
-  std::unique_ptr<PairLoop> make_wendland_c4(const PhysicsParameters& p);    \
-  }
-SPHARK_DECLARE_PAIR_LOOPS(baseline)
-SPHARK_DECLARE_PAIR_LOOPS(avx2)
-#undef SPHARK_DECLARE_PAIR_LOOPS
-
 namespace {
 bool use_avx2() {
 #if (defined(__GNUC__) || defined(__clang__)) && defined(__x86_64__)
@@ -35,13 +24,9 @@ bool use_avx2() {
 std::unique_ptr<PairLoop> make_pair_loop(const PhysicsParameters& p) {
   if (!(p.h > 0.0)) throw std::invalid_argument("make_pair_loop: smoothing length h must be > 0");
   const bool fast = use_avx2();
-  switch (p.kernel) {
-    case KernelKind::cubic_spline: return fast ? avx2::make_cubic_spline(p) : baseline::make_cubic_spline(p);
-    case KernelKind::quintic_spline: return fast ? avx2::make_quintic_spline(p) : baseline::make_quintic_spline(p);
-    case KernelKind::wendland_c2: return fast ? avx2::make_wendland_c2(p) : baseline::make_wendland_c2(p);
-    case KernelKind::wendland_c4: return fast ? avx2::make_wendland_c4(p) : baseline::make_wendland_c4(p);
-  }
-  throw std::invalid_argument("make_pair_loop: unknown kernel");
+  return with_kernel_template(p.kernel, [&]<template <int> class Kernel>() {
+    return fast ? avx2::make<Kernel>(p) : baseline::make<Kernel>(p);
+  });
 }
 
 }  // namespace sphark::hydro

@@ -49,4 +49,15 @@ class PairLoop {
 // SPHARK_KERNEL=baseline in the environment forces the portable build).
 std::unique_ptr<PairLoop> make_pair_loop(const PhysicsParameters& params);
 
+// The pair loop of one kernel, compiled for one instruction set (pair_traversal.hpp; explicitly
+// instantiated for each kernel in pair_loop_KERNEL.cpp and pair_loop_KERNEL_avx2.cpp).
+namespace baseline {
+template <template <int> class Kernel>
+std::unique_ptr<PairLoop> make(const PhysicsParameters& params);
+}
+namespace avx2 {
+template <template <int> class Kernel>
+std::unique_ptr<PairLoop> make(const PhysicsParameters& params);
+}
+
 }  // namespace sphark::hydro

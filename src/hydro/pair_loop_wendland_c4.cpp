@@ -1,5 +1,4 @@
 // The pair sums with the wendland_c4 kernel, baseline instruction set (pair_traversal.hpp).
 #define SPHARK_KERNEL_ISA baseline
-#define SPHARK_PAIR_KERNEL WendlandC4
-#define SPHARK_PAIR_ENTRY make_wendland_c4
 #include "pair_traversal.hpp"
+template std::unique_ptr<sphark::hydro::PairLoop> sphark::hydro::baseline::make<sphark::WendlandC4>(const sphark::PhysicsParameters&);

@@ -7,18 +7,18 @@
 // to both particles (pair_loop below explains the deterministic two-colour schedule that keeps
 // 1 and 2 threads bitwise identical).
 //
-// Included once per kernel and instruction set (pair_loop_*.cpp), each time with
-// SPHARK_KERNEL_ISA naming the namespace, SPHARK_PAIR_KERNEL the kernel template and
-// SPHARK_PAIR_ENTRY the entry function: the compilations' own symbols differ, and the std
-// templates they instantiate on this file's types (anonymous namespace) stay local. The AVX2
+// Included once per kernel and instruction set (pair_loop_*.cpp, which instantiate make<Kernel>
+// for their kernel), each time with SPHARK_KERNEL_ISA naming the namespace: the compilations'
+// own symbols differ, and the std templates they instantiate on this file's types (anonymous
+// namespace) stay local. The AVX2
 // compilations are not done with -mavx2: only the code of this file's namespace is compiled
 // for AVX2 + FMA (SPHARK_KERNEL_AVX2: a target pragma around it). Shared inline code —
 // CellList, the pair terms, std::vector<std::uint32_t>, … — instantiated out of line by either
 // compilation is then baseline code in both, and whichever copy the linker keeps runs on any
 // x86-64 (tests/build/isa_symbols.sh checks the objects).
 #pragma once
-#if !defined(SPHARK_KERNEL_ISA) || !defined(SPHARK_PAIR_KERNEL) || !defined(SPHARK_PAIR_ENTRY)
-#error "define SPHARK_KERNEL_ISA, SPHARK_PAIR_KERNEL and SPHARK_PAIR_ENTRY before including pair_traversal.hpp"
+#ifndef SPHARK_KERNEL_ISA
+#error "define SPHARK_KERNEL_ISA before including pair_traversal.hpp"
 #endif
 #include <omp.h>
 
@@ -494,9 +494,8 @@ class Traversal final : public PairLoop {
   std::vector<std::size_t> part_slab_, part_k_;  // per thread: slabs and particles owned
 };
 
-template <int D>
+template <int D, class Kernel>
 std::unique_ptr<PairLoop> make_for_dimension(const PhysicsParameters& p) {
-  using Kernel = SPHARK_PAIR_KERNEL<D>;
   bool periodic = false;
   for (int d = 0; d < D; ++d) periodic = periodic || p.wraps[d];
   const bool viscous = p.viscosity.enabled;
@@ -508,13 +507,13 @@ std::unique_ptr<PairLoop> make_for_dimension(const PhysicsParameters& p) {
 
 }  // namespace
 
-// The specialisation for these parameters, compiled for this translation unit's kernel and
-// instruction set.
-std::unique_ptr<PairLoop> SPHARK_PAIR_ENTRY(const PhysicsParameters& p) {
+// The specialisation for these parameters, compiled for this translation unit's instruction set.
+template <template <int> class Kernel>
+std::unique_ptr<PairLoop> make(const PhysicsParameters& p) {
   switch (p.dimension) {
-    case 1: return make_for_dimension<1>(p);
-    case 2: return make_for_dimension<2>(p);
-    case 3: return make_for_dimension<3>(p);
+    case 1: return make_for_dimension<1, Kernel<1>>(p);
+    case 2: return make_for_dimension<2, Kernel<2>>(p);
+    case 3: return make_for_dimension<3, Kernel<3>>(p);
     default: throw std::invalid_argument("make_pair_loop: dimension must be 1, 2 or 3");
   }
 }

@@ -1,7 +1,9 @@
 // The kernels sphark offers (case key sph.kernel) and the one dispatch from the runtime name
 // to a compile-time kernel type. Adding a kernel: a header in kernels/ (radial_kernel.hpp says
-// what it defines), one line in kernel_kinds and one in with_kernel below; the Rhs, the set-up
-// and the tests pick it up from here.
+// what it defines), its KernelKind, one line in kernel_kinds and one in each of the two
+// dispatches below, and the two files that compile its pair loop (src/hydro/pair_loop_NAME.cpp
+// and _avx2.cpp, three lines each). The case reader, the Rhs, the set-up and the kernel tests
+// pick it up from here.
 #pragma once
 
 #include <array>
@@ -47,6 +49,19 @@ decltype(auto) with_kernel(KernelKind kind, F&& f) {
     case KernelKind::quintic_spline: return f(static_cast<QuinticSpline<D>*>(nullptr));
     case KernelKind::wendland_c2: return f(static_cast<WendlandC2<D>*>(nullptr));
     case KernelKind::wendland_c4: return f(static_cast<WendlandC4<D>*>(nullptr));
+  }
+  throw std::invalid_argument("unknown kernel");
+}
+
+// Calls f.template operator()<K>() with K the kernel template (CubicSpline, …) of `kind`, for
+// code instantiated once per kernel for every dimension (the pair loops).
+template <class F>
+decltype(auto) with_kernel_template(KernelKind kind, F&& f) {
+  switch (kind) {
+    case KernelKind::cubic_spline: return f.template operator()<CubicSpline>();
+    case KernelKind::quintic_spline: return f.template operator()<QuinticSpline>();
+    case KernelKind::wendland_c2: return f.template operator()<WendlandC2>();
+    case KernelKind::wendland_c4: return f.template operator()<WendlandC4>();
   }
   throw std::invalid_argument("unknown kernel");
 }

@@ -8,7 +8,6 @@
 // −120 + 120 q² − 50 q³: no cancellation and no 1/q near q = 0.
 #pragma once
 
-#include <algorithm>
 #include <numbers>
 
 #include "sphark/kernels/radial_kernel.hpp"
@@ -45,12 +44,12 @@ struct QuinticSpline : RadialKernel<QuinticSpline<D>, D> {
     return 0.0;
   }
 
-  // Branch-free: the inner polynomial blended with the outer pieces, which use the clamped
-  // (3 − q)₊ and (2 − q)₊ (0 beyond their ranges) and 1/q = h · inv_r.
+  // Branch-free: the inner polynomial blended with the outer pieces, (2 − q)⁴ switched off by
+  // the blend beyond q = 2; 1/q = h · inv_r. The loop's q ≤ 3 (radial_kernel.hpp).
   SPHARK_ALWAYS_INLINE static double loop_gradient_over_q(double q, double h, double inv_r) {
-    const double s3 = std::max(3.0 - q, 0.0), s2 = std::max(2.0 - q, 0.0);
-    const double inner = static_cast<double>(q < 1.0);
-    const double outer = (-5.0 * pow4(s3) + 30.0 * pow4(s2)) * (h * inv_r);
+    const double s3 = 3.0 - q, s2 = 2.0 - q;
+    const double inner = static_cast<double>(q < 1.0), middle = static_cast<double>(q < 2.0);
+    const double outer = (-5.0 * pow4(s3) + middle * (30.0 * pow4(s2))) * (h * inv_r);
     return inner * (-120.0 + q * q * (120.0 - 50.0 * q)) + (1.0 - inner) * outer;
   }
 };

@@ -11,8 +11,12 @@
 //                             the same for the pair loop: branch-free (blends of the pieces,
 //                             so the loop vectorises) and given 1/r, which the loop already
 //                             has; where a piece needs 1/q it uses h · inv_r, multiplied last.
-//                             At q ≥ support it is exactly 0, also for the padding pairs of the
-//                             loop (r = support·h).
+//                             The loop's pairs have q ≤ support (the compaction keeps
+//                             r < support·h; its padding pairs sit at r = support·h, with zero
+//                             mass), so it needs no clamp beyond the support: a clamp
+//                             (max(·, 0)) became a branch in the loop and stopped the vectoriser
+//                             (measured: Wendland C2 1.3x slower per pair; tests/build/vectorised.sh
+//                             checks every compiled loop).
 // and derives from RadialKernel<K, D> for the h-dependent norms below. The test suite checks
 // for each kernel and dimension that ∫ W dV = 1, that both gradient forms equal a finite
 // difference of W, and that W vanishes at the support.

@@ -6,7 +6,6 @@
 // f'(q)/q is a polynomial: −3 (1 − u)² in 1D, −5 (1 − u)³ in 2D/3D — no 1/q.
 #pragma once
 
-#include <algorithm>
 #include <numbers>
 
 #include "sphark/kernels/radial_kernel.hpp"
@@ -37,8 +36,9 @@ struct WendlandC2 : RadialKernel<WendlandC2<D>, D> {
     else return -5.0 * s * s * s;
   }
 
+  // The same for the loop's q ≤ 2 (radial_kernel.hpp): the polynomial needs no blend.
   SPHARK_ALWAYS_INLINE static double loop_gradient_over_q(double q, double, double) {
-    const double s = std::max(1.0 - 0.5 * q, 0.0);
+    const double s = 1.0 - 0.5 * q;
     if constexpr (D == 1) return -3.0 * s * s;
     else return -5.0 * s * s * s;
   }

@@ -5,7 +5,6 @@
 // f'(q)/q: −7/2 (1 − u)⁴ (1 + 2q) in 1D, −14/3 (1 − u)⁵ (1 + 5q/2) in 2D/3D — no 1/q.
 #pragma once
 
-#include <algorithm>
 #include <numbers>
 
 #include "sphark/kernels/radial_kernel.hpp"
@@ -38,8 +37,9 @@ struct WendlandC4 : RadialKernel<WendlandC4<D>, D> {
     else return (-14.0 / 3.0) * s2 * s2 * s * (1.0 + 2.5 * q);
   }
 
+  // The same for the loop's q ≤ 2 (radial_kernel.hpp): the polynomial needs no blend.
   SPHARK_ALWAYS_INLINE static double loop_gradient_over_q(double q, double, double) {
-    const double s = std::max(1.0 - 0.5 * q, 0.0);
+    const double s = 1.0 - 0.5 * q;
     const double s2 = s * s;
     if constexpr (D == 1) return -3.5 * s2 * s2 * (1.0 + 2.0 * q);
     else return (-14.0 / 3.0) * s2 * s2 * s * (1.0 + 2.5 * q);

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "bench/kernels.hpp"
 #include "bench/rhs.hpp"
 
 namespace sphark::cli {
@@ -122,6 +123,22 @@ Command add_bench_rhs(CLI::App& bench) {
     }
     return bench_rhs_command(o->dims, o->counts, o->threads, kernels, o->h_factor, o->features, o->large, o->repeats,
                              o->csv, o->json);
+  };
+}
+
+Command add_bench_kernels(CLI::App& bench) {
+  auto reference = std::make_shared<double>(1.3);
+  auto* cmd = bench.add_subcommand(
+      "kernels",
+      "The kernels' properties per dimension: the integral of W (1: a check), the standard deviation sigma/h, the "
+      "support, and the h/dx that gives each kernel the sigma of the cubic spline at --reference h/dx, with the "
+      "neighbours of a square lattice at that h (CSV on stdout).");
+  cmd->add_option("--reference", *reference, "h/dx of the cubic spline whose sigma the others match (default 1.3)")
+      ->check(CLI::PositiveNumber);
+  return [cmd, reference]() -> int {
+    if (!*cmd) return -1;
+    std::cout << sb::kernel_properties_csv(sb::kernel_properties(*reference));
+    return 0;
   };
 }
 

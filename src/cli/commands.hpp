@@ -14,6 +14,7 @@ Command add_run(CLI::App& app);
 Command add_compare(CLI::App& app);
 // Subcommands of `sphark bench` (created in main.cpp).
 Command add_bench_rhs(CLI::App& bench);
+Command add_bench_kernels(CLI::App& bench);  // bench_command.cpp
 Command add_bench_accuracy(CLI::App& bench);   // bench_accuracy_command.cpp
 Command add_bench_stability(CLI::App& bench);  // bench_stability_command.cpp
 

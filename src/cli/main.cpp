@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
       sphark::cli::add_run(app),
       sphark::cli::add_compare(app),
       sphark::cli::add_bench_rhs(*bench),
+      sphark::cli::add_bench_kernels(*bench),
       sphark::cli::add_bench_accuracy(*bench), sphark::cli::add_bench_stability(*bench),
   };
   try {

@@ -76,6 +76,8 @@ class Boundary {
     halo_begin_ = begin;
     halo_end_ = end;
   }
+  std::size_t halo_begin() const { return halo_begin_; }
+  std::size_t halo_end() const { return halo_end_; }
   // Which of (23) (limit_force = 1) and (24) (limit_signal = 2) the states of its particles
   // (its halo particles and the state particles it owns) bound.
   virtual std::uint8_t step_criteria() const { return 0; }

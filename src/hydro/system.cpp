@@ -44,6 +44,24 @@ SphSystem::SphSystem(PhysicsParameters params, ParticleConstants constants, Stat
   owned_.assign(boundaries_.size(), {});
   for (std::size_t i = 0; i < owners_.size(); ++i)
     if (owners_[i] >= 0) owned_[static_cast<std::size_t>(owners_[i])].push_back(i);
+  update_limit_mask();
+}
+
+// Which particles' states bound the step (22)–(24): the gas both criteria; a boundary's own
+// particles what the boundary says (Morris walls: (24), their ρ and E evolve; Monaghan walls,
+// inflow and buffer particles: nothing, their state is prescribed). Without boundaries every
+// particle is gas (no mask).
+void SphSystem::update_limit_mask() {
+  if (boundaries_.empty()) {
+    limit_mask_.clear();
+    return;
+  }
+  limit_mask_.assign(halo_.size() + layout_.n, hydro::limit_both);
+  for (const auto& b : boundaries_)
+    for (std::size_t k = b->halo_begin(); k < b->halo_end(); ++k) limit_mask_[k] = b->step_criteria();
+  for (std::size_t i = 0; i < layout_.n; ++i)
+    if (!owners_.empty() && owners_[i] >= 0)
+      limit_mask_[halo_.size() + i] = boundaries_[static_cast<std::size_t>(owners_[i])]->step_criteria();
 }
 
 SphSystem::~SphSystem() = default;
@@ -258,6 +276,7 @@ void SphSystem::rebuild(const std::vector<boundary::ParticleRecord>& ps) {
     if (ps[i].owner >= 0) owned_[static_cast<std::size_t>(ps[i].owner)].push_back(i);
   }
   layout_.n = ps.size();
+  update_limit_mask();
 }
 
 std::unique_ptr<SphSystem> make_system(PhysicsParameters params, ParticleConstants constants) {

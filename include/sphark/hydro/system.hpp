@@ -145,6 +145,7 @@ class SphSystem final : public OdeSystem {
 
  private:
   void rebuild(const std::vector<boundary::ParticleRecord>& ps);
+  void update_limit_mask();
   int check_state(double t, const double* y);
 
   PhysicsParameters params_;

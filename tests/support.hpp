@@ -33,12 +33,13 @@ inline SoundWave sound_wave(std::size_t n, double amplitude, bool viscosity = fa
   w.params.domain_max = {1.0, 0.0, 0.0};
   StateLayout l{1, n, 0};
   w.y0.assign(l.size(), 0.0);
+  const StateView y(w.y0.data(), l);
   for (std::size_t i = 0; i < n; ++i) {
     const double x = (double(i) + 0.5) * dx;
-    w.y0[l.position() + i] = x;
-    w.y0[l.velocity() + i] = amplitude * std::sin(2.0 * std::numbers::pi * x);
-    w.y0[l.density() + i] = 1.0;
-    w.y0[l.energy() + i] = 0.6 / ((w.params.eos.gamma - 1.0) * 1.0);  // (10)
+    y.x(i, 0) = x;
+    y.u(i, 0) = amplitude * std::sin(2.0 * std::numbers::pi * x);
+    y.rho(i) = 1.0;
+    y.e(i) = w.params.eos.energy(1.0, 0.6);  // (10)
     w.constants.mass.push_back(dx);
     w.constants.id.push_back(static_cast<std::int64_t>(i));
   }

@@ -209,10 +209,10 @@ BOOST_AUTO_TEST_CASE(energy_drift_vanishes_at_least_at_second_order_in_courant_n
     auto sys = make_system(wave.params, wave.constants);
     auto in = make_integrator(rk2(K), *sys, wave.y0);
     auto energy = [&](std::span<const double> y) {
-      const StateLayout& l = sys->layout();
+      const ConstStateView v(y.data(), sys->layout());
       double e = 0.0;
-      for (std::size_t i = 0; i < l.n; ++i)
-        e += wave.constants.mass[i] * (0.5 * y[l.velocity() + i] * y[l.velocity() + i] + y[l.energy() + i]);
+      for (std::size_t i = 0; i < v.count(); ++i)
+        e += wave.constants.mass[i] * (0.5 * v.u(i, 0) * v.u(i, 0) + v.e(i));
       return e;
     };
     const double e0 = energy(in->state());

@@ -95,9 +95,12 @@ void compare(std::size_t n, std::array<bool, D> per, unsigned seed, bool crowd_s
 }
 
 
-// The half stencil (symmetric pair loop): every unordered pair {i, j}, i ≠ j, exactly once.
+// The half stencil (the one the Rhs's symmetric pair loop uses): every unordered pair {i, j},
+// i ≠ j, exactly once — also with half the particles crowded within one support of a seam and
+// some given at unwrapped positions (a periodic image one or two box lengths away), where the
+// seam search (26) must find each pair across the seam once, from one side.
 template <int D>
-void compare_half(std::size_t n, std::array<bool, D> per, unsigned seed) {
+void compare_half(std::size_t n, std::array<bool, D> per, unsigned seed, bool crowd_seams = false) {
   std::mt19937_64 rng(seed);
   std::array<double, D> lo, hi;
   for (int d = 0; d < D; ++d) {
@@ -108,7 +111,15 @@ void compare_half(std::size_t n, std::array<bool, D> per, unsigned seed) {
   std::vector<double> pos(n * D);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (std::size_t i = 0; i < n; ++i)
-    for (int d = 0; d < D; ++d) pos[i * D + d] = lo[d] + u(rng) * (hi[d] - lo[d]);
+    for (int d = 0; d < D; ++d) {
+      double x = lo[d] + u(rng) * (hi[d] - lo[d]);
+      if (crowd_seams && per[d] && i % 2 == 0) {
+        const double s = u(rng) * support;
+        x = i % 4 == 0 ? lo[d] + s : hi[d] - s;
+      }
+      if (crowd_seams && per[d] && i % 7 == 0) x += (hi[d] - lo[d]) * (i % 3 == 0 ? 1.0 : -2.0);
+      pos[i * D + d] = x;
+    }
   Pairs expect;
   for (const auto& [i, j] : brute_force<D>(pos, per, lo, hi, support))
     if (i < j) expect.insert({i, j});
@@ -180,6 +191,11 @@ BOOST_AUTO_TEST_CASE(half_stencil_visits_each_unordered_pair_once) {
   compare_half<3>(1200, {false, false, false}, 26);
   compare_half<3>(1200, {true, true, true}, 27);
   compare_half<3>(1200, {true, false, true}, 28);
+  compare_half<1>(300, {true}, 31, true);
+  compare_half<2>(700, {true, true}, 32, true);
+  compare_half<2>(700, {false, true}, 33, true);
+  compare_half<3>(1200, {true, true, true}, 34, true);
+  compare_half<3>(1200, {true, false, true}, 35, true);
 }
 
 BOOST_AUTO_TEST_CASE(too_short_periodic_axis_is_an_error) {

@@ -12,6 +12,7 @@
 #include "sphark/io/hdf5_output.hpp"
 #include "sphark/run.hpp"
 #include "sphark/setup.hpp"
+#include "sphark/simulation.hpp"
 #include "support.hpp"
 
 using namespace sphark;
@@ -28,10 +29,9 @@ struct Result {
 
 Result integrate_case(const Scene& scene) {
   const auto ic = make_initial_conditions(scene);
-  auto sys = make_system(ic.parameters, ic.constants);
-  auto in = make_integrator(scene.integrator, *sys, ic.state);
-  while (in->time() < scene.end_time()) in->step(scene.end_time());
-  return {{in->state().begin(), in->state().end()}, in->counters(), ic.constants.mass};
+  Simulation sim(scene, 1);
+  sim.advance_to(scene.end_time());
+  return {{sim.state().begin(), sim.state().end()}, sim.integrator().counters(), ic.constants.mass};
 }
 
 std::filesystem::path temp_file(const std::string& name) {
@@ -44,7 +44,8 @@ BOOST_AUTO_TEST_SUITE(shock_tube)
 
 // DESIGN principle 1: ARKODE with the explicit midpoint table and the same CFL step sequence
 // is the hand-rolled RK2. Both compute y + (Δt/2) f and y + Δt f with the same operations, so
-// the only difference allowed is round-off accumulated over ~1100 steps: 1e-12 relative.
+// the only difference allowed is round-off accumulated over ~1100 steps: 1e-12 relative
+// (measured with SUNDIALS 6.4.1: bitwise equal, 0).
 BOOST_AUTO_TEST_CASE(arkode_midpoint_reproduces_rk2) {
   const Scene a = load_scene(case_1d, {"integrator.method=\"rk2\""});
   const Scene b = load_scene(case_1d, {"integrator.method=\"arkode\"", "integrator.table=\"midpoint\""});
@@ -52,15 +53,19 @@ BOOST_AUTO_TEST_CASE(arkode_midpoint_reproduces_rk2) {
   BOOST_TEST_REQUIRE(ra.y.size() == rb.y.size());
   BOOST_TEST(ra.counters.steps == rb.counters.steps);
   const StateLayout l{1, ra.y.size() / 4, 0};
-  const std::pair<std::size_t, const char*> blocks[] = {
-      {l.position(), "position"}, {l.velocity(), "velocity"}, {l.density(), "density"}, {l.energy(), "energy"}};
-  for (const auto& [off, name] : blocks) {
+  const ConstStateView va(ra.y.data(), l), vb(rb.y.data(), l);
+  const std::pair<std::span<const double>, std::span<const double>> blocks[] = {
+      {va.positions(), vb.positions()}, {va.velocities(), vb.velocities()}, {va.densities(), vb.densities()},
+      {va.energies(), vb.energies()}};
+  const char* names[] = {"position", "velocity", "density", "energy"};
+  for (int k = 0; k < 4; ++k) {
     double scale = 0.0, diff = 0.0;
     for (std::size_t i = 0; i < l.n; ++i) {
-      scale = std::max(scale, std::abs(ra.y[off + i]));
-      diff = std::max(diff, std::abs(ra.y[off + i] - rb.y[off + i]));
+      scale = std::max(scale, std::abs(blocks[k].first[i]));
+      diff = std::max(diff, std::abs(blocks[k].first[i] - blocks[k].second[i]));
     }
-    BOOST_TEST(diff <= 1e-12 * scale, name << ": max difference " << diff << " of " << scale);
+    BOOST_TEST_MESSAGE(names[k] << ": rk2 and ARKODE midpoint differ by " << diff << " of " << scale);
+    BOOST_TEST(diff <= 1e-12 * scale, names[k] << ": max difference " << diff << " of " << scale);
   }
   // Work: rk2 makes exactly 2 evaluations per step; ERKStep midpoint the same plus at most
   // one at set-up (the CFL evaluation of y^n is its first stage).
@@ -73,19 +78,22 @@ BOOST_AUTO_TEST_CASE(arkode_midpoint_reproduces_rk2) {
 BOOST_AUTO_TEST_CASE(momentum_conserved_over_a_run) {
   const Scene s = load_scene(case_1d);
   const auto r = integrate_case(s);
-  const StateLayout l{1, r.mass.size(), 0};
+  const ConstStateView y(r.y.data(), StateLayout{1, r.mass.size(), 0});
   double p = 0.0, scale = 0.0;
-  for (std::size_t i = 0; i < l.n; ++i) {
-    p += r.mass[i] * r.y[l.velocity() + i];
-    scale += r.mass[i] * std::abs(r.y[l.velocity() + i]);
+  for (std::size_t i = 0; i < y.count(); ++i) {
+    p += r.mass[i] * y.u(i, 0);
+    scale += r.mass[i] * std::abs(y.u(i, 0));
   }
   // ~2000 evaluations, each adding round-off ~1e-16 of the terms: 1e-13 is a safe ceiling.
   BOOST_TEST(std::abs(p) <= 1e-13 * scale, "Σ m u = " << p << " of Σ m|u| = " << scale);
 }
 
-// Accuracy against the exact solution at t = 0.3 (|x| < 0.5, README "Accuracy"): the L1
-// error of ρ at N = 1000 is at most 0.019 (the bound; measured 0.0165, the same as a
-// mature standard-SPH code with this scheme), and it falls from N = 200 to N = 1000.
+// Accuracy against the exact solution at t = 0.3 (|x| < 0.5, docs/validation.md): at N = 1000
+// the L1 errors are those measured (ρ 0.016494, p 0.010689, u 0.008186, the same as a mature
+// standard-SPH code with this scheme; equal in the AVX2 and portable builds) within 2% — room for
+// another compiler's round-off, while a change to the scheme moves them by more (the Morris-type
+// mutations of the mutation check move L1(ρ) by ≥ 5%) —, and the error falls from N = 200 to
+// N = 1000 (measured ratio 0.33: SPH converges).
 BOOST_AUTO_TEST_CASE(l1_error_against_exact_solution) {
   double err_rho[2];
   const std::size_t counts[2] = {200, 1000};
@@ -107,11 +115,13 @@ BOOST_AUTO_TEST_CASE(l1_error_against_exact_solution) {
                                        snap.velocity, -0.5, 0.5);
     BOOST_TEST_MESSAGE("N = " << counts[k] << ": L1 rho " << e.density << " p " << e.pressure << " u " << e.velocity);
     err_rho[k] = e.density;
-    BOOST_TEST(e.pressure < e.density);  // measured: p and u errors are smaller than ρ's
-    BOOST_TEST(e.velocity < e.density);
+    if (counts[k] == 1000) {
+      BOOST_TEST(std::abs(e.density / 0.016494 - 1.0) < 0.02);
+      BOOST_TEST(std::abs(e.pressure / 0.010689 - 1.0) < 0.02);
+      BOOST_TEST(std::abs(e.velocity / 0.008186 - 1.0) < 0.02);
+    }
   }
-  BOOST_TEST(err_rho[1] <= 0.019);
-  BOOST_TEST(err_rho[1] < 0.75 * err_rho[0]);  // measured ratio ~0.5
+  BOOST_TEST(err_rho[1] < 0.75 * err_rho[0]);  // measured ratio 0.33
 }
 
 BOOST_AUTO_TEST_CASE(exact_solution_of_the_case_is_the_papers) {

@@ -42,13 +42,13 @@ BOOST_AUTO_TEST_CASE(blast_deposits_its_energy_in_the_central_particles) {
   const Scene s = load_scene(testing::source_path("cases/sedov_2d.toml"));
   BOOST_TEST_REQUIRE(s.blast.has_value());
   const auto ic = make_initial_conditions(s);
-  const StateLayout l{2, ic.constants.mass.size(), 0};
+  const ConstStateView y(ic.state.data(), StateLayout{2, ic.constants.mass.size(), 0});
   const double e_ambient = 1e-4 / (0.4 * 1.0);
   double deposited = 0.0;
   std::vector<std::pair<double, double>> hot;  // (r, ΔE)
-  for (std::size_t i = 0; i < l.n; ++i) {
-    const double extra = ic.state[l.energy() + i] - e_ambient;
-    if (extra > 1e-12) hot.emplace_back(std::hypot(ic.state[l.position() + 2 * i], ic.state[l.position() + 2 * i + 1]), extra);
+  for (std::size_t i = 0; i < y.count(); ++i) {
+    const double extra = y.e(i) - e_ambient;
+    if (extra > 1e-12) hot.emplace_back(std::hypot(y.x(i, 0), y.x(i, 1)), extra);
     deposited += ic.constants.mass[i] * extra;
   }
   BOOST_TEST(std::abs(deposited - 1.0) < 1e-12);
@@ -71,11 +71,11 @@ BOOST_AUTO_TEST_CASE(blast_deposits_its_energy_in_the_central_particles) {
 BOOST_AUTO_TEST_CASE(radial_velocity_points_to_the_centre) {
   const Scene s = load_scene(testing::source_path("cases/noh_2d.toml"), {"particles.count=400"});
   const auto ic = make_initial_conditions(s);
-  const StateLayout l{2, ic.constants.mass.size(), 0};
-  BOOST_TEST(l.n == 400u);
-  for (std::size_t i = 0; i < l.n; ++i) {
-    const double x = ic.state[l.position() + 2 * i], y = ic.state[l.position() + 2 * i + 1];
-    const double u = ic.state[l.velocity() + 2 * i], v = ic.state[l.velocity() + 2 * i + 1];
+  const ConstStateView s0(ic.state.data(), StateLayout{2, ic.constants.mass.size(), 0});
+  BOOST_TEST(s0.count() == 400u);
+  for (std::size_t i = 0; i < s0.count(); ++i) {
+    const double x = s0.x(i, 0), y = s0.x(i, 1);
+    const double u = s0.u(i, 0), v = s0.u(i, 1);
     const double r = std::hypot(x, y);
     BOOST_TEST(std::abs(u + x / r) < 1e-12);
     BOOST_TEST(std::abs(v + y / r) < 1e-12);
@@ -88,10 +88,10 @@ BOOST_AUTO_TEST_CASE(radial_velocity_points_to_the_centre) {
 BOOST_AUTO_TEST_CASE(perturbation_is_a_sine_along_x) {
   const Scene s = load_scene(testing::source_path("cases/sound_wave_1d.toml"), {"perturbation.wavelengths=2"});
   const auto ic = make_initial_conditions(s);
-  const StateLayout l{1, ic.constants.mass.size(), 0};
-  for (std::size_t i = 0; i < l.n; ++i) {
-    const double x = ic.state[l.position() + i];
-    BOOST_TEST(std::abs(ic.state[l.velocity() + i] - 0.01 * std::sin(4.0 * std::acos(-1.0) * x)) < 1e-14);
+  const ConstStateView y(ic.state.data(), StateLayout{1, ic.constants.mass.size(), 0});
+  for (std::size_t i = 0; i < y.count(); ++i) {
+    const double x = y.x(i, 0);
+    BOOST_TEST(std::abs(y.u(i, 0) - 0.01 * std::sin(4.0 * std::acos(-1.0) * x)) < 1e-14);
   }
   BOOST_TEST(case_error(testing::source_path("cases/sound_wave_1d.toml"), {"perturbation.wavelengths=0"})
                  .find("perturbation.wavelengths") != std::string::npos);
@@ -110,15 +110,7 @@ BOOST_AUTO_TEST_CASE(cvode_runs_the_shock_tube_by_name) {
   BOOST_TEST_REQUIRE(!a.failed);
   BOOST_TEST_REQUIRE(!b.failed, b.error);
   auto l1 = [](const Scene& s, const bench::CaseRun& r) {
-    const auto tube = analysis::shock_tube_of(s);
-    std::vector<double> x(r.layout.n), u(x.size()), rho(x.size()), p(x.size());
-    for (std::size_t i = 0; i < x.size(); ++i) {
-      x[i] = r.state[r.layout.position() + i];
-      u[i] = r.state[r.layout.velocity() + i];
-      rho[i] = r.state[r.layout.density() + i];
-      p[i] = (s.gamma - 1.0) * rho[i] * r.state[r.layout.energy() + i];
-    }
-    return analysis::l1_errors(tube.solution, tube.x0, r.time, x, rho, p, u, -0.5, 0.5).density;
+    return analysis::l1_errors_of_state(analysis::shock_tube_of(s), r.layout, r.state, r.time, -0.5, 0.5).density;
   };
   const double ea = l1(rk, a), eb = l1(cv, b);
   BOOST_TEST_MESSAGE("L1(rho) N=200: rk2 " << ea << ", cvode " << eb << " (" << b.counters.steps << " steps, "

@@ -384,6 +384,21 @@ BOOST_AUTO_TEST_CASE(step_limits_by_hand_with_an_external_force) {
   }
 }
 
+// The equation of state by hand (the oracle uses it too, so it is checked here on its own):
+// ideal gas p = (γ − 1) ρ E (10), c = sqrt(γ p / ρ), E(ρ, p) its inverse; isothermal p = c_s² ρ,
+// c = c_s, whatever E. Round-off of two or three operations: 1e-15 relative.
+BOOST_AUTO_TEST_CASE(equation_of_state_by_hand) {
+  const EquationOfState ideal = EquationOfState::ideal_gas(1.4);
+  BOOST_TEST(std::abs(ideal.pressure(2.0, 3.0) / (0.4 * 2.0 * 3.0) - 1.0) <= 1e-15);
+  BOOST_TEST(std::abs(ideal.sound_speed_of(2.0, 2.4) / std::sqrt(1.4 * 2.4 / 2.0) - 1.0) <= 1e-15);
+  BOOST_TEST(std::abs(ideal.sound_speed_squared(2.0, 2.4) / (1.4 * 2.4 / 2.0) - 1.0) <= 1e-15);
+  BOOST_TEST(std::abs(ideal.energy(2.0, ideal.pressure(2.0, 3.0)) / 3.0 - 1.0) <= 1e-15);
+  const EquationOfState iso = EquationOfState::isothermal(1.4, 0.7);
+  BOOST_TEST(std::abs(iso.pressure(2.0, 3.0) / (0.49 * 2.0) - 1.0) <= 1e-15);
+  BOOST_TEST(iso.pressure(2.0, 3.0) == iso.pressure(2.0, 30.0));  // no dependence on E
+  BOOST_TEST(iso.sound_speed_of(2.0, 0.98) == 0.7);
+}
+
 BOOST_AUTO_TEST_CASE(momentum_and_energy_conserved_to_round_off) {
   // Antisymmetric pair terms: Σ m du/dt = 0 and Σ m (u·du/dt + dE/dt) = 0 to round-off of the
   // terms' size (1e-12): a pair added to one particle only, or with the wrong sign, breaks it.

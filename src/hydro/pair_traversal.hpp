@@ -176,8 +176,7 @@ class Traversal final : public PairLoop {
     const auto t0 = Clock::now();
     cells_.build(in.halo_position, in.n_halo, in.position, in.n, nthreads, /*store_coordinates=*/false);
     plan(nthreads);
-    if (params_.eos.isothermal_gas()) gather<true>(in, nthreads);
-    else gather<false>(in, nthreads);
+    gather(in, nthreads);
     const auto t1 = Clock::now();
     pair_loop(nthreads);
     const auto t2 = Clock::now();
@@ -200,7 +199,6 @@ class Traversal final : public PairLoop {
   // neighbour j contributes to the pair terms. Positions are kept apart, one array per axis
   // (x_), for the vector compaction. Index i < n_halo is halo particle i, else state particle
   // i − n_halo.
-  template <bool Isothermal>
   void gather(const PairInput& in, int nthreads) {
     const std::size_t nh = in.n_halo, n = nh + in.n;
     // Scratch grows once and is reused (no allocation after the first call of a given n).
@@ -238,10 +236,9 @@ class Traversal final : public PairLoop {
       }
       p.m = (halo ? in.halo_mass : in.mass)[j];
       p.rho = rho;
-      // (10), or the isothermal p = c_s² ρ (eos.hpp).
-      const double pi = Isothermal ? eos.sound_speed * eos.sound_speed * rho : (eos.gamma - 1.0) * rho * ene;
+      const double pi = eos.pressure(rho, ene);  // (10), or the isothermal p = c_s² ρ (eos.hpp)
       p.pr2 = pi / (rho * rho);
-      p.c = Isothermal ? eos.sound_speed : std::sqrt(eos.gamma * pi / rho);
+      p.c = eos.sound_speed_of(rho, pi);
       A[k] = Accumulator{};
     }
   }

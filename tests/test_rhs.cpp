@@ -186,7 +186,7 @@ BOOST_AUTO_TEST_CASE(equals_the_oracle_for_every_kernel_and_feature) {
             check_cloud_against_oracle(c, describe(c.params));
             ++configurations;
           }
-  BOOST_TEST(configurations == 3 * 4 * 2 * 2 * 3);
+  BOOST_TEST(configurations == static_cast<int>(3 * kernel_kinds.size() * 2 * 2 * 3));
 }
 
 // Above the size at which the Rhs goes parallel (4096 particles), on 2 threads, over several

@@ -16,10 +16,11 @@
 #include "sphark/kernels/quintic_spline.hpp"
 #include "sphark/kernels/wendland_c2.hpp"
 #include "sphark/kernels/wendland_c4.hpp"
+#include "sphark/kernels/wendland_c6.hpp"
 
 namespace sphark {
 
-enum class KernelKind { cubic_spline, quintic_spline, wendland_c2, wendland_c4 };
+enum class KernelKind { cubic_spline, quintic_spline, wendland_c2, wendland_c4, wendland_c6 };
 
 struct KernelInfo {
   KernelKind kind;
@@ -32,6 +33,7 @@ inline constexpr std::array kernel_kinds{
     KernelInfo{KernelKind::quintic_spline, QuinticSpline<1>::name, QuinticSpline<1>::support},
     KernelInfo{KernelKind::wendland_c2, WendlandC2<1>::name, WendlandC2<1>::support},
     KernelInfo{KernelKind::wendland_c4, WendlandC4<1>::name, WendlandC4<1>::support},
+    KernelInfo{KernelKind::wendland_c6, WendlandC6<1>::name, WendlandC6<1>::support},
 };
 
 inline const KernelInfo& kernel_info(KernelKind k) {
@@ -49,6 +51,7 @@ decltype(auto) with_kernel(KernelKind kind, F&& f) {
     case KernelKind::quintic_spline: return f(static_cast<QuinticSpline<D>*>(nullptr));
     case KernelKind::wendland_c2: return f(static_cast<WendlandC2<D>*>(nullptr));
     case KernelKind::wendland_c4: return f(static_cast<WendlandC4<D>*>(nullptr));
+    case KernelKind::wendland_c6: return f(static_cast<WendlandC6<D>*>(nullptr));
   }
   throw std::invalid_argument("unknown kernel");
 }
@@ -62,6 +65,7 @@ decltype(auto) with_kernel_template(KernelKind kind, F&& f) {
     case KernelKind::quintic_spline: return f.template operator()<QuinticSpline>();
     case KernelKind::wendland_c2: return f.template operator()<WendlandC2>();
     case KernelKind::wendland_c4: return f.template operator()<WendlandC4>();
+    case KernelKind::wendland_c6: return f.template operator()<WendlandC6>();
   }
   throw std::invalid_argument("unknown kernel");
 }

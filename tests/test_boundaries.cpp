@@ -222,8 +222,7 @@ BOOST_AUTO_TEST_CASE(plain_outflow_of_a_subsonic_flow_sends_a_rarefaction) {
 // SPEC §2.4: inflow equal to outflow with re-entry and the seam search (26): the count exactly
 // constant, the flow uniform to round-off (the seam is invisible), and every particle that
 // crossed came back as a new one (new ids: the re-entry reset, not a periodic wrap).
-BOOST_AUTO_TEST_CASE(reentry_keeps_the_count_exactly) {
-  const auto c = run_channel("reentry_1d");
+void check_reentry(const ChannelResult& c) {
   BOOST_TEST(c.n_min == c.n0);
   BOOST_TEST(c.n_max == c.n0);
   BOOST_TEST(c.max_drho < uniform_to_round_off);
@@ -232,6 +231,8 @@ BOOST_AUTO_TEST_CASE(reentry_keeps_the_count_exactly) {
   BOOST_TEST(c.ids_fresh);
   BOOST_TEST(c.new_ids > 0u);
 }
+
+BOOST_AUTO_TEST_CASE(reentry_keeps_the_count_exactly) { check_reentry(run_channel("reentry_1d")); }
 
 // Flow boundaries on the y axis (the kinds take their axis as a parameter): a strip flowing along
 // y, periodic in x, with re-entry and with inflow + buffered outflow, to t = 2 (half a crossing):
@@ -248,12 +249,7 @@ Scene strip_along_y(const std::string& y_sides) {
 BOOST_AUTO_TEST_CASE(flow_boundaries_along_y) {
   {
     const auto c = run_channel(strip_along_y("y = \"reentry\"\n"), 1);
-    BOOST_TEST(c.n_min == c.n0);
-    BOOST_TEST(c.n_max == c.n0);
-    BOOST_TEST(c.max_drho < uniform_to_round_off);
-    BOOST_TEST(c.max_du < uniform_to_round_off);
-    BOOST_TEST(c.ids_unique);
-    BOOST_TEST(c.ids_fresh);
+    check_reentry(c);
     // Half a crossing: every particle that started in the upper half left and came back new.
     BOOST_TEST(c.new_ids >= c.n0 / 2 - 20);
   }

@@ -53,7 +53,7 @@ class MorrisWall final : public Boundary {
       if (l == 0)
         for (std::size_t w = first; w < s.halo.size(); ++w) s.halo[w].m *= mirror_ ? 0.75 : 0.5;
       for (std::size_t w = first; w < s.halo.size(); ++w)
-        walls_.push_back(Particle{w, l * ws, s.halo[w].m / s.halo[w].rho, s.halo[w].m});
+        walls_.push_back(WallParticle{w, l * ws, s.halo[w].m / s.halo[w].rho, s.halo[w].m});
     }
   }
 
@@ -135,7 +135,7 @@ class MorrisWall final : public Boundary {
  private:
   // A wall particle: its halo index, its depth beyond the wall line, the lattice volume it
   // stands for and its set-up mass.
-  struct Particle {
+  struct WallParticle {
     std::size_t index;
     double depth, volume, mass;
   };
@@ -152,7 +152,7 @@ class MorrisWall final : public Boundary {
   double support_ = 0.0, h_ = 0.0;
   std::array<bool, 3> wraps_{};
   Shape shape_ = nullptr;
-  std::vector<Particle> walls_;
+  std::vector<WallParticle> walls_;
   std::vector<std::size_t> near_;
 };
 

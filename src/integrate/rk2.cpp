@@ -23,9 +23,9 @@ class Rk2 final : public Integrator {
   void step(double t_stop) override {
     evaluate(t_, y_.get(), f0_.get());
     const double dt = step_towards(t_, t_stop, cfl_step(system_.last_limits(), courant_number_));
-    vectors_->linear_sum(1.0, y_.get(), 0.5 * dt, f0_.get(), mid_.get());  // predictor: half step
+    N_VLinearSum(1.0, y_.get(), 0.5 * dt, f0_.get(), mid_.get());  // predictor: half step
     evaluate(t_ + 0.5 * dt, mid_.get(), f1_.get());
-    vectors_->linear_sum(1.0, y_.get(), dt, f1_.get(), y_.get());  // corrector: full step, midpoint derivatives
+    N_VLinearSum(1.0, y_.get(), dt, f1_.get(), y_.get());  // corrector: full step, midpoint derivatives
     t_ += dt;
     dt_ = dt;
     ++counters_.steps;

@@ -1,6 +1,10 @@
 // The one place that creates the state's vectors (N_Vector) and the SUNDIALS context of a run
 // (DESIGN.md: "the one vector factory"). Every integrator takes its vectors from a
-// StateVectors; the threaded and MPI vectors of later releases replace the serial one here.
+// StateVectors. The vector is sphark's own (src/integrate/state_vector.cpp): every operation on
+// the Rhs's threads, element-wise ones bitwise those of SUNDIALS' serial vector, reductions
+// summed in fixed blocks so that a result does not depend on the thread count; the fused and
+// vector-array operations are on. It is the node-local vector an MPI vector (N_VMake_MPIPlusX)
+// wraps.
 #pragma once
 
 #include <sundials/sundials_context.h>
@@ -11,6 +15,13 @@
 #include <span>
 
 namespace sphark {
+
+// Wall time of the vector operations of a run (`sphark run -v`).
+struct VectorTimes {
+  double seconds = 0.0;
+  long calls = 0;
+  int depth = 0;  // nesting (an operation built on others is timed once)
+};
 
 // Owns an N_Vector (N_VDestroy at the end).
 struct VectorDeleter {
@@ -26,30 +37,34 @@ std::size_t local_length(N_Vector v);
 double* vector_data(N_Vector v);
 inline std::span<double> values(N_Vector v) { return {vector_data(v), local_length(v)}; }
 
+// sphark's vector of `length` values (uninitialised) on `threads` threads (0: OpenMP's default),
+// its operations timed into `times` (may be null); null if memory runs out.
+N_Vector new_state_vector(SUNContext ctx, std::size_t length, int threads, std::shared_ptr<VectorTimes> times);
+bool is_state_vector(N_Vector v);
+
 class StateVectors {
  public:
-  // A new SUNDIALS context; vector arithmetic of sphark's own integrators on `threads` threads
-  // (0: OpenMP's default).
+  // A new SUNDIALS context; the vectors' operations on `threads` threads (0: OpenMP's default).
   explicit StateVectors(int threads = 0);
   ~StateVectors();
   StateVectors(const StateVectors&) = delete;
   StateVectors& operator=(const StateVectors&) = delete;
 
   SUNContext context() const { return ctx_; }
-  void set_threads(int threads) { threads_ = threads; }
   int threads() const { return threads_; }
+  // The time spent in the operations of every vector made here.
+  const VectorTimes& times() const { return *times_; }
+  void reset_times() { *times_ = VectorTimes{}; }
 
   // A vector of `length` values (uninitialised), and one holding a copy of `values`.
   Vector make(std::size_t length) const;
   Vector make(std::span<const double> values) const;
 
-  // z = a x + b y (z may be x or y), element by element on the threads: bitwise the same for
-  // any thread count and the same as N_VLinearSum_Serial.
-  void linear_sum(double a, N_Vector x, double b, N_Vector y, N_Vector z) const;
 
  private:
   SUNContext ctx_ = nullptr;
   int threads_ = 0;
+  std::shared_ptr<VectorTimes> times_ = std::make_shared<VectorTimes>();
 };
 
 }  // namespace sphark

@@ -140,7 +140,7 @@ RhsResult run_rhs(const RhsCase& c) {
 std::string csv_header() {
   return "label,dimension,kernel,particles,threads,viscosity,periodic,external,h_factor,mean_neighbours,median_s,"
          "ns_per_particle,pairs_per_s,pairs_per_s_per_core,build_fraction,pair_fraction,scatter_fraction,"
-         "peak_rss_bytes_per_particle,relative_to_lean,repeats";
+         "peak_rss_bytes_per_particle,relative_to_lean,repeats,isa";
 }
 
 std::string csv_row(const RhsResult& r) {
@@ -150,7 +150,7 @@ std::string csv_row(const RhsResult& r) {
     << ',' << r.config.h_factor << ',' << r.mean_neighbours << ',' << r.median_seconds << ',' << r.ns_per_particle << ','
     << r.pairs_per_second << ',' << r.pairs_per_second / r.config.threads << ',' << r.build_fraction << ','
     << r.pair_fraction << ',' << r.scatter_fraction << ',' << r.peak_rss_per_particle << ',' << r.relative_to_lean << ','
-    << r.repeats;
+    << r.repeats << ',' << hydro::pair_loop_isa();
   return o.str();
 }
 
@@ -171,7 +171,7 @@ std::string json(const std::vector<RhsResult>& rs) {
       << ", \"scatter_fraction\": " << r.scatter_fraction
       << ", \"peak_rss_bytes_per_particle\": " << r.peak_rss_per_particle
       << ", \"relative_to_lean\": " << r.relative_to_lean
-      << ", \"repeats\": " << r.repeats << "}" << (i + 1 < rs.size() ? "," : "") << "\n";
+      << ", \"repeats\": " << r.repeats << ", \"isa\": \"" << hydro::pair_loop_isa() << "\"}" << (i + 1 < rs.size() ? "," : "") << "\n";
   }
   o << "]\n";
   return o.str();

@@ -293,9 +293,12 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
     *log << "\n";
     if (opt.verbosity == Verbosity::verbose) {
       const RhsTimings t = system.timings();
-      *log << "sphark: time: Rhs " << t.total_seconds << " s (neighbour build and gather " << t.build_seconds
-           << " s, pair loop " << t.pair_seconds << " s, scatter " << t.scatter_seconds << " s), the rest "
-           << summary.wall_seconds - t.total_seconds << " s (integrator, output, set-up)\n";
+      const VectorTimes& v = sim.vector_times();
+      *log << "sphark: time (pair loop built for " << hydro::pair_loop_isa() << "): Rhs " << t.total_seconds << " s (neighbour build and gather " << t.build_seconds
+           << " s, pair loop " << t.pair_seconds << " s, scatter " << t.scatter_seconds << " s, the rest of it "
+           << t.total_seconds - t.build_seconds - t.pair_seconds - t.scatter_seconds << " s), vector operations "
+           << v.seconds << " s (" << v.calls << " calls), the rest " << summary.wall_seconds - t.total_seconds - v.seconds
+           << " s (integrator, output, set-up)\n";
     }
   }
   return summary;

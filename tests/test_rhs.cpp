@@ -14,6 +14,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstdlib>
 #include <cstring>
 #include <numeric>
@@ -427,23 +428,44 @@ BOOST_AUTO_TEST_CASE(momentum_and_energy_conserved_to_round_off) {
       }
 }
 
-BOOST_AUTO_TEST_CASE(portable_and_avx2_kernels_agree) {
+BOOST_AUTO_TEST_CASE(portable_avx2_and_avx512_kernels_agree) {
   // The AVX2 build compacts candidates with vector compares and permutations and pads the
   // neighbour lists; the portable build does neither. Same pairs, same terms: equal to
   // round-off (FMA contraction and the lanes' summation order differ; 1e-12 of each block's
-  // largest entry, measured ~1e-15). Without AVX2 on this CPU both are the portable kernel.
+  // largest entry, measured ~1e-15). The AVX-512 build compacts with vcompresspd but keeps the
+  // AVX2 build's 4-lane arithmetic: bitwise its results (docs/performance.md says so). An
+  // instruction set this CPU lacks is skipped (and named).
+  const std::string best = hydro::pair_loop_isa();
+  const bool has_avx2 = best != "baseline", has_avx512 = best == "avx512";
+  if (!has_avx512) BOOST_TEST_MESSAGE("no AVX-512 on this CPU: the AVX-512 comparison is skipped");
+  if (!has_avx2) BOOST_TEST_MESSAGE("no AVX2 on this CPU: the AVX2 comparison is skipped");
+  auto with = [](const char* isa, const Cloud& c) {
+    setenv("SPHARK_KERNEL", isa, 1);
+    auto r = evaluate(c, 1);
+    unsetenv("SPHARK_KERNEL");
+    return r;
+  };
   for (const auto& k : kernel_kinds)
     for (int D : {1, 2, 3})
       for (bool periodic : {false, true}) {
         const Cloud c = random_cloud(D, D == 1 ? 500 : D == 2 ? 40 : 12, 70 + D, periodic, k.kind);
-        const auto fast = evaluate(c, 1);
-        setenv("SPHARK_KERNEL", "baseline", 1);
-        const auto portable = evaluate(c, 1);
-        unsetenv("SPHARK_KERNEL");
-        Deviation dev;
-        for (std::size_t i = 0; i < fast.size(); ++i) dev.add(fast[i], portable[i]);
-        BOOST_TEST(dev.ok(), describe(c.params) << ": " << dev.diff << " of " << dev.scale);
+        const auto portable = with("baseline", c);
+        if (has_avx2) {
+          const auto avx2 = with("avx2", c);
+          Deviation dev;
+          for (std::size_t i = 0; i < avx2.size(); ++i) dev.add(avx2[i], portable[i]);
+          BOOST_TEST(dev.ok(), describe(c.params) << ": " << dev.diff << " of " << dev.scale);
+          if (has_avx512) {
+            const auto avx512 = with("avx512", c);
+            BOOST_TEST(avx512.size() == avx2.size());
+            BOOST_TEST(std::memcmp(avx512.data(), avx2.data(), sizeof(double) * avx2.size()) == 0,
+                       describe(c.params) << ": AVX-512 and AVX2 results differ");
+          }
+        }
       }
+  setenv("SPHARK_KERNEL", "sse9", 1);
+  BOOST_CHECK_THROW(hydro::pair_loop_isa(), std::invalid_argument);
+  unsetenv("SPHARK_KERNEL");
 }
 
 BOOST_AUTO_TEST_CASE(unchanged_by_reordering_the_particles) {
@@ -544,6 +566,16 @@ BOOST_AUTO_TEST_CASE(return_codes) {
   BOOST_TEST(sphark::rhs(0.5, y, ydot, static_cast<OdeSystem*>(sys.get())) > 0);
   BOOST_TEST(sys->failure()->particle_id == 2);
   v.u(2, 1) = 0.0;
+  const double x31 = v.x(31, 0);
+  v.x(31, 0) = -std::numeric_limits<double>::infinity();
+  v.rho(35) = 0.0;
+  BOOST_TEST(sphark::rhs(0.5, y, ydot, static_cast<OdeSystem*>(sys.get())) > 0);
+  BOOST_TEST(sys->failure()->particle_id == 31);
+  BOOST_TEST(sys->failure()->reason.find("position") != std::string::npos);
+  v.x(31, 0) = x31;
+  BOOST_TEST(sphark::rhs(0.5, y, ydot, static_cast<OdeSystem*>(sys.get())) > 0);
+  BOOST_TEST(sys->failure()->particle_id == 35);  // ρ = 0 is not a density
+  v.rho(35) = 1.0;
   BOOST_TEST(sphark::rhs(0.5, y, ydot, static_cast<OdeSystem*>(sys.get())) == 0);
   BOOST_TEST(!sys->failure().has_value());  // cleared by a successful evaluation
   N_Vector shorter = N_VNew_Serial(static_cast<sunindextype>(c.y.size() - 1), vectors.context());

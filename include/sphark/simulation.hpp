@@ -21,6 +21,7 @@
 
 #include "sphark/hydro/system.hpp"
 #include "sphark/integrate/integrator.hpp"
+#include "sphark/integrate/vectors.hpp"
 #include "sphark/scene.hpp"
 #include "sphark/setup.hpp"
 
@@ -82,6 +83,8 @@ class Simulation {
   long step() const { return start_step_ + integrator_->counters().steps; }
   long rhs_evaluations() const { return start_evaluations_ + integrator_->counters().rhs_evaluations; }
   std::span<const double> state() const { return integrator_->state(); }
+  // Wall time of the state vectors' operations since the set-up (`sphark run -v`).
+  const VectorTimes& vector_times() const { return vectors_->times(); }
 
   // Replaces the state and time (the integrator restarts from them).
   void set_state(std::span<const double> y, double t);

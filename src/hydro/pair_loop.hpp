@@ -45,17 +45,23 @@ class PairLoop {
 };
 
 // The compiled specialisation for these parameters: the kernel, the dimension, the features
-// (viscosity, a wrapping axis) and the instruction set (AVX2 + FMA when the CPU has them;
-// SPHARK_KERNEL=baseline in the environment forces the portable build).
+// (viscosity, a wrapping axis) and the instruction set: AVX-512 (F, VL, DQ) when the CPU has it,
+// else AVX2 + FMA when it has them, else the portable build; SPHARK_KERNEL=baseline, avx2 or
+// avx512 in the environment asks for one (an instruction set the CPU lacks is an error).
 std::unique_ptr<PairLoop> make_pair_loop(const PhysicsParameters& params);
 
 // The pair loop of one kernel, compiled for one instruction set (pair_traversal.hpp; explicitly
-// instantiated for each kernel in pair_loop_KERNEL.cpp and pair_loop_KERNEL_avx2.cpp).
+// instantiated for each kernel in pair_loop_KERNEL.cpp, pair_loop_KERNEL_avx2.cpp and
+// pair_loop_KERNEL_avx512.cpp).
 namespace baseline {
 template <template <int> class Kernel>
 std::unique_ptr<PairLoop> make(const PhysicsParameters& params);
 }
 namespace avx2 {
+template <template <int> class Kernel>
+std::unique_ptr<PairLoop> make(const PhysicsParameters& params);
+}
+namespace avx512 {
 template <template <int> class Kernel>
 std::unique_ptr<PairLoop> make(const PhysicsParameters& params);
 }

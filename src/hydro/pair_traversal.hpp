@@ -10,9 +10,10 @@
 // Included once per kernel and instruction set (pair_loop_*.cpp, which instantiate make<Kernel>
 // for their kernel), each time with SPHARK_KERNEL_ISA naming the namespace: the compilations'
 // own symbols differ, and the std templates they instantiate on this file's types (anonymous
-// namespace) stay local. The AVX2
-// compilations are not done with -mavx2: only the code of this file's namespace is compiled
-// for AVX2 + FMA (SPHARK_KERNEL_AVX2: a target pragma around it). Shared inline code —
+// namespace) stay local. The AVX2 and AVX-512 compilations are not done with -mavx2 or
+// -mavx512f: only the code of this file's namespace is compiled for AVX2 + FMA
+// (SPHARK_KERNEL_AVX2) or AVX-512 F/VL/DQ + FMA (SPHARK_KERNEL_AVX512), a target pragma
+// around it. Shared inline code —
 // CellList, the pair terms, std::vector<std::uint32_t>, … — instantiated out of line by either
 // compilation is then baseline code in both, and whichever copy the linker keeps runs on any
 // x86-64 (tests/build/isa_symbols.sh checks the objects).
@@ -27,6 +28,7 @@
 #include <bit>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <new>
 #include <stdexcept>
@@ -44,6 +46,18 @@
 #else
 #pragma GCC push_options
 #pragma GCC target("avx2,fma")
+#endif
+#elif defined(SPHARK_KERNEL_AVX512)
+#include <immintrin.h>
+#if defined(__clang__)
+#pragma clang attribute push(__attribute__((target("avx512f,avx512vl,avx512dq,avx2,fma"))), apply_to = function)
+#else
+#pragma GCC push_options
+// 256-bit vectors for the compiler's loops (the pair terms, 4 pairs at once: bitwise the AVX2
+// build's arithmetic) and 512-bit compaction (below). Measured against 512-bit pair terms padded
+// to 8 pairs: with the lattice's ~10 pairs per particle (h = 1.3 dx) the padding made those 3%
+// slower than AVX2, this form 4% faster; at 21 pairs (h = 1.84 dx) 9% and 7% faster.
+#pragma GCC target("avx512f,avx512vl,avx512dq,avx2,fma,prefer-vector-width=256")
 #endif
 #endif
 
@@ -139,6 +153,35 @@ inline std::size_t compact(const double* xs, const double* const* X, std::size_t
     _mm256_storeu_pd(NR2 + m, _mm256_castps_pd(_mm256_permutevar8x32_ps(_mm256_castpd_ps(r2), perm)));
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(NJ + m), _mm256_permutevar8x32_epi32(idx, perm));
     m += static_cast<std::size_t>(std::popcount(static_cast<unsigned>(bits)));
+  }
+  return m;
+}
+#elif defined(SPHARK_KERNEL_AVX512)
+// AVX-512: 8 candidates at once, the accepted lanes moved to the front by vcompresspd (into a
+// register, then one store: writes up to 8 entries past the returned count), the last partial
+// vector by masked loads. The same entries as the other forms (r² with the same FMA).
+template <int D>
+inline std::size_t compact(const double* xs, const double* const* X, std::size_t b, std::size_t e, double support2,
+                           std::size_t m, std::size_t* NJ, double* NR2, double* const* NDX) {
+  const __m512d s2 = _mm512_set1_pd(support2);
+  const __m512i lane = _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 6, 7);
+  __m512d xi[D];
+  for (int d = 0; d < D; ++d) xi[d] = _mm512_set1_pd(xs[d]);
+  for (std::size_t t = b; t < e; t += 8) {
+    const __mmask8 valid = e - t >= 8 ? __mmask8(0xFF) : __mmask8((1u << (e - t)) - 1u);
+    const __m512i idx = _mm512_add_epi64(_mm512_set1_epi64(static_cast<long long>(t)), lane);
+    __m512d dx[D];
+    dx[0] = _mm512_sub_pd(xi[0], _mm512_maskz_loadu_pd(valid, X[0] + t));
+    __m512d r2 = _mm512_mul_pd(dx[0], dx[0]);
+    for (int d = 1; d < D; ++d) {
+      dx[d] = _mm512_sub_pd(xi[d], _mm512_maskz_loadu_pd(valid, X[d] + t));
+      r2 = _mm512_fmadd_pd(dx[d], dx[d], r2);
+    }
+    const __mmask8 in = _mm512_mask_cmp_pd_mask(valid, r2, s2, _CMP_LT_OQ);
+    for (int d = 0; d < D; ++d) _mm512_storeu_pd(NDX[d] + m, _mm512_maskz_compress_pd(in, dx[d]));
+    _mm512_storeu_pd(NR2 + m, _mm512_maskz_compress_pd(in, r2));
+    _mm512_storeu_si512(NJ + m, _mm512_maskz_compress_epi64(in, idx));
+    m += static_cast<std::size_t>(std::popcount(static_cast<unsigned>(in)));
   }
   return m;
 }
@@ -340,7 +383,7 @@ class Traversal final : public PairLoop {
             const int nseg = cells_.half_segments(c, seg);
             std::size_t candidates = 0;
             for (int s = 0; s < nseg; ++s) candidates += seg[s].end - seg[s].begin;
-            nb.reserve(candidates + lanes + 4);  // + the slack of compact()
+            nb.reserve(candidates + lanes + 8);  // + the slack of compact()
             std::size_t* NJ = nb.j.data();
             double* NR2 = nb.r2.data();
             double* NDX[D];
@@ -400,7 +443,35 @@ class Traversal final : public PairLoop {
                 for (std::size_t t = 0; t < m; ++t) mu_max = S_mu[t] > mu_max ? S_mu[t] : mu_max;
               // Pass B: j's share, m_i times the same terms with ∇_j W_ji = −F r_ij (pair_terms.hpp).
               const double mi = pi.m;
-              for (std::size_t t = 0; t < m; ++t) {
+              std::size_t t0 = 0;
+#if defined(SPHARK_KERNEL_AVX2) || defined(SPHARK_KERNEL_AVX512)
+              // 2D: j's a_x, a_y, dρ/dt, dE/dt are adjacent: one fused multiply-add of four lanes,
+              // each lane the scalar loop's own (mi·F·r_d, then + a_d; mi·term + sum).
+              if constexpr (D == 2) {
+                static_assert(offsetof(Accumulator, drho) == 2 * sizeof(double) &&
+                              offsetof(Accumulator, de) == 3 * sizeof(double));
+                for (; t0 < m; ++t0) {
+                  Accumulator& aj = A[NJ[t0]];
+                  const double mfp = mi * S_fp[t0];
+                  const __m256d f = _mm256_setr_pd(mfp, mfp, mi, mi);
+                  const __m256d g = _mm256_setr_pd(NDX[0][t0], NDX[1][t0], S_fvr[t0], S_fpvr[t0]);
+                  _mm256_storeu_pd(aj.a, _mm256_fmadd_pd(f, g, _mm256_loadu_pd(aj.a)));
+                  if constexpr (F::viscous) aj.mu_max = S_mu[t0] > aj.mu_max ? S_mu[t0] : aj.mu_max;
+                }
+              } else if constexpr (D == 3) {  // a_x, a_y, a_z, dρ/dt together; dE/dt alone
+                static_assert(offsetof(Accumulator, drho) == 3 * sizeof(double));
+                for (; t0 < m; ++t0) {
+                  Accumulator& aj = A[NJ[t0]];
+                  const double mfp = mi * S_fp[t0];
+                  const __m256d f = _mm256_setr_pd(mfp, mfp, mfp, mi);
+                  const __m256d g = _mm256_setr_pd(NDX[0][t0], NDX[1][t0], NDX[2][t0], S_fvr[t0]);
+                  _mm256_storeu_pd(aj.a, _mm256_fmadd_pd(f, g, _mm256_loadu_pd(aj.a)));
+                  aj.de += mi * S_fpvr[t0];
+                  if constexpr (F::viscous) aj.mu_max = S_mu[t0] > aj.mu_max ? S_mu[t0] : aj.mu_max;
+                }
+              }
+#endif
+              for (std::size_t t = t0; t < m; ++t) {
                 Accumulator& aj = A[NJ[t]];
                 aj.drho += mi * S_fvr[t];                                    // (7)
                 aj.de += mi * S_fpvr[t];                                     // (8)
@@ -474,7 +545,7 @@ class Traversal final : public PairLoop {
   }
 
   static constexpr std::size_t min_parallel_particles = 4096;
-  // Neighbour lists are padded to a multiple of this (4 doubles: one AVX2 vector). Not in 1D:
+  // Neighbour lists are padded to a multiple of this (4 doubles: one 256-bit vector). Not in 1D:
   // with ~2 pairs per particle the padding would double the work (measured: 1D 20% slower).
   static constexpr std::size_t lanes = D == 1 ? 1 : 4;
 
@@ -517,7 +588,7 @@ std::unique_ptr<PairLoop> make(const PhysicsParameters& p) {
 
 }  // namespace sphark::hydro::SPHARK_KERNEL_ISA
 
-#if defined(SPHARK_KERNEL_AVX2)
+#if defined(SPHARK_KERNEL_AVX2) || defined(SPHARK_KERNEL_AVX512)
 #if defined(__clang__)
 #pragma clang attribute pop
 #else

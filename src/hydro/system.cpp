@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "../boundary/boundary.hpp"
@@ -112,6 +113,23 @@ int SphSystem::check_state(double t, const double* y) {
   const double* vel = v.velocities().data();
   const double* rho = v.densities().data();
   const double* ene = v.energies().data();
+  // The common case first, in passes that vectorise: min ρ > 0, min E ≥ 0, and Σ 0·x over
+  // every value is 0 exactly unless some value is infinite or NaN (0·±inf and 0·NaN are NaN).
+  double min_rho = std::numeric_limits<double>::infinity(), min_e = min_rho, zero = 0.0;
+  const std::size_t nd = n * std::size_t(D);
+#pragma omp parallel num_threads(nthreads)
+  {
+#pragma omp for simd reduction(min : min_rho, min_e) reduction(+ : zero) schedule(static) nowait
+    for (std::size_t i = 0; i < n; ++i) {
+      min_rho = std::min(min_rho, rho[i]);
+      min_e = std::min(min_e, ene[i]);
+      zero += 0.0 * rho[i] + 0.0 * ene[i];
+    }
+#pragma omp for simd reduction(+ : zero) schedule(static)
+    for (std::size_t i = 0; i < nd; ++i) zero += 0.0 * pos[i] + 0.0 * vel[i];
+  }
+  if (min_rho > 0.0 && min_e >= 0.0 && zero == 0.0) return 0;
+  // Some particle is bad: the lowest index, and why.
   std::size_t bad = n;
 #pragma omp parallel for num_threads(nthreads) reduction(min : bad) schedule(static)
   for (std::size_t i = 0; i < n; ++i) {

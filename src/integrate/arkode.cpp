@@ -11,6 +11,15 @@
 //   just attempted (the smallest CFL step among its stages; for first-same-as-last tables the
 //   last stage is the new state itself), so it costs no evaluation either.
 //
+// What a step costs outside the Rhs (measured: ARKODE fixed midpoint made 11 passes over the
+// state per step, rk2 2): in fixed mode the error weights are set once (ERKStep's own fixed-step
+// weight function writes the constant SMALL_REAL into them every step, and nothing reads them but
+// its "too much accuracy" test, whose outcome a constant decides the same way), the interpolation
+// module keeps one state (Lagrange of degree 0: a copy per step; Hermite copies y and f — no
+// output is interpolated: every step ends on the output time or before it); the step writes into
+// a spare vector that becomes the state on success (no copy of the state to restore after a
+// failure), and the post-step evaluation is recognised without a copy of its input (below).
+//
 // SUNDIALS 6.4 defect (issue #311, fixed in 6.7.0): ERKStep treats every table whose last
 // stage time is 1 as first-same-as-last and reuses a stale derivative as the next first
 // stage (Heun–Euler, ARK*_ERK, Sayfy–Aburub, Verner, Fehlberg-13). Registering a no-op
@@ -21,6 +30,7 @@
 #include <arkode/arkode_erkstep.h>
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -84,6 +94,7 @@ class Arkode final : public Integrator {
     if (adaptive_ && table_name_ == "midpoint")
       throw std::invalid_argument("integrator.table = \"midpoint\" has no embedded error estimate: use mode = \"fixed\"");
 
+    fsal_workaround_ = opt.fsal_workaround;
     allocate();
 
     mem_ = ERKStepCreate(&Arkode::callback, t_, y_.get(), vectors_->context());
@@ -109,6 +120,10 @@ class Arkode final : public Integrator {
       // The stability function does not limit the first step: start at the CFL step of y0.
       fill_cache();
       check(ERKStepSetInitStep(mem_, cfl_step(system_.last_limits(), settings_.courant_number)), "ERKStepSetInitStep");
+    } else {
+      check(ERKStepWFtolerances(mem_, &Arkode::fixed_weights), "ERKStepWFtolerances");
+      check(ERKStepSetInterpolantType(mem_, ARK_INTERP_LAGRANGE), "ERKStepSetInterpolantType");
+      check(ERKStepSetInterpolantDegree(mem_, 0), "ERKStepSetInterpolantDegree");
     }
   }
 
@@ -130,14 +145,11 @@ class Arkode final : public Integrator {
     }
     const double t_before = t_;
     double tret = t_;
-    N_VScale(1.0, y_.get(), accepted_.get());
-    const int flag = ERKStepEvolve(mem_, t_stop, y_.get(), &tret, ARK_ONE_STEP);
-    if (flag < 0) {
-      // y_ is ERKStep's stage workspace: after a failure it may hold a stage state. Put the
-      // last accepted state y(t_) back, so that state() is a real state of the run.
-      N_VScale(1.0, accepted_.get(), y_.get());
-      throw error("ARKODE ERKStep failed: " + flag_name(flag), t_);
-    }
+    // ERKStep's output vector is its stage workspace: give it the spare one, so that after a
+    // failure y_ still holds the last accepted state y(t_); on success it holds y^{n+1}.
+    const int flag = ERKStepEvolve(mem_, t_stop, spare_.get(), &tret, ARK_ONE_STEP);
+    if (flag < 0) throw error("ARKODE ERKStep failed: " + flag_name(flag), t_);
+    std::swap(y_, spare_);
     t_ = tret;
     dt_ = t_ - t_before;
   }
@@ -228,10 +240,14 @@ class Arkode final : public Integrator {
     if (flag == 0) {
       ++evaluations_;
       min_cfl_since_ = std::min(min_cfl_since_, system_.last_limits().min());
-      // Only a call at the end time of the step can be the evaluation at y^{n+1}: keep a
-      // copy of its input to recognise it (fixed mode, see top).
+      // Only a call at the end time of the step can be the evaluation at y^{n+1} (fixed mode,
+      // see top). With the post-process function set ERKStep's last call of every step is
+      // f(t^{n+1}, y^{n+1}) on its output vector, which it then leaves alone: that vector and
+      // the time recognise it. Without it the last call at that time may be a stage (tables
+      // with c = 1) on the same vector: keep a copy of the input and compare the bytes.
       if (!adaptive_ && t == step_end_) {
-        N_VScale(1.0, y, last_y_.get());
+        if (fsal_workaround_) last_y_input_ = y;
+        else N_VScale(1.0, y, last_y_.get());
         last_t_ = t;
         last_t_valid_ = true;
       }
@@ -240,8 +256,9 @@ class Arkode final : public Integrator {
   }
 
   bool last_call_was_at_current_state() const {
-    return last_t_valid_ && last_t_ == t_ &&
-           std::memcmp(vector_data(last_y_.get()), vector_data(y_.get()), sizeof(double) * local_length(y_.get())) == 0;
+    if (!last_t_valid_ || last_t_ != t_) return false;
+    if (fsal_workaround_) return last_y_input_ == y_.get();
+    return std::memcmp(vector_data(last_y_.get()), vector_data(y_.get()), sizeof(double) * local_length(y_.get())) == 0;
   }
 
   // Evaluate f(t_, y_) into the cache (the CFL limits of y_ are then the system's last ones).
@@ -265,11 +282,24 @@ class Arkode final : public Integrator {
 
   static int no_op_postprocess(sunrealtype, N_Vector, void*) { return 0; }
 
+  // Fixed mode's error weights: ERKStep's own constant (SMALL_REAL = DBL_MIN), written once per
+  // weight vector (ERKStep has one; a resize makes a new one).
+  static int fixed_weights(N_Vector, N_Vector ewt, void* self_ptr) {
+    auto* self = static_cast<Arkode*>(self_ptr);
+    if (self->weights_set_ != ewt) {
+      N_VConst(DBL_MIN, ewt);
+      self->weights_set_ = ewt;
+    }
+    return 0;
+  }
+
   void allocate() {
     cache_y_ = make_vector();
     cache_f_ = make_vector();
-    last_y_ = make_vector();
-    accepted_ = make_vector();
+    if (!fsal_workaround_) last_y_ = make_vector();
+    spare_ = make_vector();
+    last_y_input_ = nullptr;
+    weights_set_ = nullptr;
   }
 
   void check(int flag, const char* what) const {
@@ -284,8 +314,11 @@ class Arkode final : public Integrator {
   Vector cache_y_, cache_f_;
   double cache_t_ = 0.0;
   bool cache_valid_ = false;
-  Vector last_y_;    // input of the last evaluation at t == step_end_
-  Vector accepted_;  // y(t_) before the step in progress (restored on failure)
+  bool fsal_workaround_ = true;
+  Vector last_y_;                  // without the workaround: input of the last evaluation at t == step_end_
+  N_Vector last_y_input_ = nullptr;  // with it: the vector that evaluation read
+  N_Vector weights_set_ = nullptr;   // the error-weight vector fixed_weights has set
+  Vector spare_;                   // ERKStep's output vector for the step in progress
   double last_t_ = 0.0;
   bool last_t_valid_ = false;
   double step_end_ = std::numeric_limits<double>::quiet_NaN();

@@ -24,6 +24,7 @@
 #include <limits>
 #include <memory>
 #include <new>
+#include <type_traits>
 #include <vector>
 
 #include "sphark/integrate/vectors.hpp"
@@ -377,15 +378,42 @@ int linear_combination(int nvec, double* c, N_Vector* X, N_Vector z) {
       for (int j = 1; j < nvec; ++j) linear_sum(c[j], X[j], 1.0, z, z);
       return 0;
     }
+  // Passes of up to four terms (per element the same sums in the same order): the loops
+  // vectorise, which a loop over a run-time number of vectors inside the element loop does not.
   double* zd = D(z);
-  std::vector<const double*> xs(static_cast<std::size_t>(nvec));
-  for (int k = 0; k < nvec; ++k) xs[k] = D(X[k]);
-  const double* const* xp = xs.data();
-  each(z, [=](std::size_t i) {
-    double s = c[0] * xp[0][i];
-    for (int k = 1; k < nvec; ++k) s = c[k] * xp[k][i] + s;
-    zd[i] = s;
-  });
+  int k = 0;
+  while (k < nvec) {
+    const bool first = k == 0;
+    const int m = std::min(4, nvec - k);
+    const double* x0 = D(X[k]);
+    const double* x1 = m > 1 ? D(X[k + 1]) : nullptr;
+    const double* x2 = m > 2 ? D(X[k + 2]) : nullptr;
+    const double* x3 = m > 3 ? D(X[k + 3]) : nullptr;
+    const double c0 = c[k], c1 = m > 1 ? c[k + 1] : 0.0, c2 = m > 2 ? c[k + 2] : 0.0, c3 = m > 3 ? c[k + 3] : 0.0;
+    auto pass = [&](auto terms, auto from_z) {
+      constexpr int M = decltype(terms)::value;
+      constexpr bool Z = decltype(from_z)::value;
+      each(z, [=](std::size_t i) {
+        double s = Z ? c0 * x0[i] + zd[i] : c0 * x0[i];
+        if constexpr (M > 1) s = c1 * x1[i] + s;
+        if constexpr (M > 2) s = c2 * x2[i] + s;
+        if constexpr (M > 3) s = c3 * x3[i] + s;
+        zd[i] = s;
+      });
+    };
+    using std::integral_constant;
+    auto run = [&](auto from_z) {
+      switch (m) {
+        case 1: return pass(integral_constant<int, 1>{}, from_z);
+        case 2: return pass(integral_constant<int, 2>{}, from_z);
+        case 3: return pass(integral_constant<int, 3>{}, from_z);
+        default: return pass(integral_constant<int, 4>{}, from_z);
+      }
+    };
+    if (first) run(std::false_type{});
+    else run(std::true_type{});
+    k += m;
+  }
   return 0;
 }
 

@@ -1,18 +1,20 @@
 #!/usr/bin/env bash
-# The AVX2 pair loops (src/hydro/pair_loop_*_avx2.cpp) must not give the linker AVX2 copies of
-# shared code: every function of their objects that other objects could link to (global or
-# weak symbols) must be free of VEX-encoded instructions, except the AVX2 entry points
-# sphark::hydro::avx2::make<Kernel>, which pair_loop.cpp calls only on a CPU with AVX2. A shared inline
-# function (say CellList::build, or a pair term not inlined) compiled for AVX2 there could be the
-# copy the linker keeps, and a CPU without AVX2 would then fault in the baseline Rhs.
+# The AVX2 and AVX-512 pair loops (src/hydro/pair_loop_*_avx2.cpp, *_avx512.cpp) must not give
+# the linker AVX copies of shared code: every function of their objects that other objects could
+# link to (global or weak symbols) must be free of VEX- and EVEX-encoded instructions (mnemonics
+# starting with v), except the entry points sphark::hydro::avx2::make<Kernel> and
+# sphark::hydro::avx512::make<Kernel>, which pair_loop.cpp calls only on a CPU that has the
+# instruction set. A shared inline function (say CellList::build, or a pair term not inlined)
+# compiled for AVX there could be the copy the linker keeps, and a CPU without it would then
+# fault in the baseline Rhs.
 # Usage: isa_symbols.sh DIRECTORY_OF_THE_OBJECTS (or OBJECT ...)
 set -euo pipefail
 command -v objdump >/dev/null && command -v nm >/dev/null || { echo "objdump/nm missing"; exit 1; }
 objects=()
 for a in "$@"; do
-  if [ -d "$a" ]; then objects+=("$a"/pair_loop_*_avx2.cpp.o); else objects+=("$a"); fi
+  if [ -d "$a" ]; then objects+=("$a"/pair_loop_*_avx2.cpp.o "$a"/pair_loop_*_avx512.cpp.o); else objects+=("$a"); fi
 done
-[ -e "${objects[0]}" ] || { echo "no AVX2 pair-loop object found in $*"; exit 1; }
+for obj in "${objects[@]}"; do [ -e "$obj" ] || { echo "pair-loop object not found: $obj"; exit 1; }; done
 status=0
 for obj in "${objects[@]}"; do
   globals="${TMPDIR:-/tmp}/isa_globals.$$"
@@ -31,7 +33,7 @@ for obj in "${objects[@]}"; do
     echo "$bad"
     status=1
   else
-    echo "ok: no global or weak function of $(basename "$obj") but sphark::hydro::avx2::make<Kernel> has VEX code"
+    echo "ok: no global or weak function of $(basename "$obj") but its make<Kernel> has AVX code"
   fi
 done
 exit $status

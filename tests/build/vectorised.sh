@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Every compiled pair loop must vectorise its loop over a particle's neighbours: the one sqrt
 # per pair (pair_terms) shows up as a packed square root (sqrtpd in the baseline build, vsqrtpd
-# in the AVX2 one) in each Traversal<…>::pair_loop. A change to the pair terms or the traversal
+# in the AVX2 and AVX-512 ones) in each Traversal<…>::pair_loop. A change to the pair terms or the traversal
 # that stops the compiler from vectorising (an array passed by address into the OpenMP simd
 # loop did: 1.7x slower, and other results in the last bit) fails here, not only in a benchmark.
 # Usage: vectorised.sh DIRECTORY_OF_THE_PAIR_LOOP_OBJECTS
@@ -13,7 +13,7 @@ count=0
 for obj in "$dir"/pair_loop_*.cpp.o; do
   case "$obj" in *pair_loop.cpp.o) continue ;; esac
   want=sqrtpd
-  case "$obj" in *_avx2.cpp.o) want=vsqrtpd ;; esac
+  case "$obj" in *_avx2.cpp.o | *_avx512.cpp.o) want=vsqrtpd ;; esac
   report="$(objdump -d -C --no-show-raw-insn "$obj" | awk -v want="$want" '
     /^[0-9a-f]+ <.*>:$/ { if (name != "") print (seen ? "ok " : "SCALAR ") name; name = ""; seen = 0
                           if ($0 ~ /Traversal<.*>::pair_loop\(int\)/) name = $0; next }

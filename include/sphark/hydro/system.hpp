@@ -23,6 +23,7 @@
 #include <memory>
 #include <optional>
 #include <span>
+#include <string>
 #include <stdexcept>
 #include <vector>
 
@@ -88,6 +89,10 @@ struct RhsTimings {
 
 namespace hydro {
 class PairLoop;
+// The instruction set of the pair loop on this machine: "avx512" (F, VL, DQ), "avx2" (with FMA)
+// or "baseline" — the best the CPU has, or the one the environment's SPHARK_KERNEL names
+// (std::invalid_argument if it names one the CPU lacks, or no instruction set).
+std::string pair_loop_isa();
 }
 namespace boundary {
 class Boundary;

@@ -345,6 +345,55 @@ BOOST_AUTO_TEST_CASE(reinitialize_adaptive_and_cvode_continue_with_the_right_val
   }
 }
 
+namespace {
+// y' = −y that fails for good (unrecoverable, < 0) from its `fail_at`-th evaluation on.
+class FailingOde final : public OdeSystem {
+ public:
+  explicit FailingOde(long fail_at) : fail_at_(fail_at) { limits_.signal_dt = 0.02; }
+  int evaluate(double, const double* y, double* ydot) override {
+    if (++calls_ >= fail_at_) return -1;
+    for (std::size_t i = 0; i < 3; ++i) ydot[i] = -double(i + 1) * y[i];
+    ++evaluations_;
+    return 0;
+  }
+  std::size_t state_size() const override { return 3; }
+
+ private:
+  long fail_at_, calls_ = 0;
+};
+}  // namespace
+
+// A step that fails leaves the integrator at the last accepted state and time, bitwise: what
+// state() then shows (and a run writes as its last snapshot) is a state of the run, never a
+// stage. The failure comes in the middle of a step (an odd evaluation count for the two-stage
+// methods, several for the others).
+BOOST_AUTO_TEST_CASE(a_failed_step_leaves_the_last_accepted_state) {
+  for (const auto& s : {rk2(0.5), arkode_fixed("midpoint", 0.5), arkode_fixed("ARKODE_HEUN_EULER_2_1_2", 0.5),
+                        adaptive(IntegratorMethod::arkode, "ARKODE_DORMAND_PRINCE_7_4_5", 1e-6),
+                        adaptive(IntegratorMethod::cvode, "", 1e-6)})
+    for (long fail_at : {11L, 24L, 37L}) {
+      FailingOde ode(fail_at);
+      auto in = make_integrator(s, ode, std::vector<double>{1.0, 1.0, 1.0});
+      std::vector<double> accepted(in->state().begin(), in->state().end());
+      double t_accepted = in->time();
+      bool threw = false;
+      for (int k = 0; k < 1000 && !threw; ++k) {
+        try {
+          in->step(10.0);
+          accepted.assign(in->state().begin(), in->state().end());
+          t_accepted = in->time();
+        } catch (const IntegrationError&) {
+          threw = true;
+        }
+      }
+      BOOST_TEST_REQUIRE(threw, s.table << " fail_at " << fail_at);
+      BOOST_TEST(t_accepted > 0.0, s.table << " fail_at " << fail_at);  // some steps were taken
+      BOOST_TEST(in->time() == t_accepted, s.table << " fail_at " << fail_at);
+      BOOST_TEST(std::memcmp(in->state().data(), accepted.data(), sizeof(double) * accepted.size()) == 0,
+                 s.table << " fail_at " << fail_at << ": the state after the failure is not the last accepted one");
+    }
+}
+
 BOOST_AUTO_TEST_CASE(reinitialize_rejects_a_state_of_the_wrong_size) {
   ResizableOde ode({-1.0, -2.0}, 0.02);
   for (const auto& s : {rk2(0.5), arkode_fixed("midpoint", 0.5), adaptive(IntegratorMethod::cvode, "", 1e-6)}) {

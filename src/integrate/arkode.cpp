@@ -145,8 +145,9 @@ class Arkode final : public Integrator {
     }
     const double t_before = t_;
     double tret = t_;
-    // ERKStep's output vector is its stage workspace: give it the spare one, so that after a
-    // failure y_ still holds the last accepted state y(t_); on success it holds y^{n+1}.
+    // ERKStep's output vector is its stage workspace (it copies y^n back into it after most
+    // failures, not after all: its h <= hmin return does not): give it the spare one, so that
+    // after any failure y_ still holds the last accepted state y(t_); on success it holds y^{n+1}.
     const int flag = ERKStepEvolve(mem_, t_stop, spare_.get(), &tret, ARK_ONE_STEP);
     if (flag < 0) throw error("ARKODE ERKStep failed: " + flag_name(flag), t_);
     std::swap(y_, spare_);

@@ -149,14 +149,14 @@ BOOST_AUTO_TEST_CASE(fused_operations_equal_the_generic_forms) {
   }
 }
 
-// Reductions: for a vector of one block (≤ 32768 values) exactly the serial vector's sums; for
-// longer ones the block sums in order differ from its single running sum by round-off only: each
-// of two sums of n terms is within (n − 1) ε Σ|terms| of the exact one, so they differ by at most
-// 2 n ε Σ|terms| (a bound, not a fit: measured 6e-17 Σ|terms| for the dot product, whose terms
-// cancel; a lost or doubled block is off by ~1e-3 Σ|terms|); minima and maxima exactly; and 1
-// and 2 threads bitwise equal.
+// Reductions: the sums (eight lanes per block, the block sums in order) differ from the serial
+// vector's single running sum by round-off only: each of two sums of n terms is within
+// (n − 1) ε Σ|terms| of the exact one, so they differ by at most 2 n ε Σ|terms| (a bound, not a
+// fit: measured 6e-17 Σ|terms| for the dot product, whose terms cancel; a lost or doubled block
+// or lane is off by ~1e-3 Σ|terms| or more); minima and maxima exactly; and 1 and 2 threads
+// bitwise equal.
 BOOST_AUTO_TEST_CASE(reductions_are_the_serial_ones_and_do_not_depend_on_threads) {
-  for (std::size_t n : {std::size_t{20000}, std::size_t{300007}}) {
+  for (std::size_t n : {std::size_t{13}, std::size_t{20003}, std::size_t{300007}}) {
     std::vector<double> results[2];
     for (int threads : {1, 2}) {
       StateVectors sv(threads);
@@ -164,7 +164,6 @@ BOOST_AUTO_TEST_CASE(reductions_are_the_serial_ones_and_do_not_depend_on_threads
       N_VAbs(v[2].mine, v[2].mine);
       N_VAbs(v[2].serial, v[2].serial);  // weights ≥ 0
       const double eps = std::numeric_limits<double>::epsilon();
-      const bool one_block = n <= 32768;
       // The sum of |terms| of Σ x_i y_i (a serial-vector dot product of |x| and |y|).
       auto abs_dot = [&](N_Vector x, N_Vector y) {
         N_Vector ax = N_VClone(x), ay = N_VClone(y);
@@ -182,7 +181,7 @@ BOOST_AUTO_TEST_CASE(reductions_are_the_serial_ones_and_do_not_depend_on_threads
         const double a = f(v[0].mine, v[1].mine, v[2].mine), b = f(v[0].serial, v[1].serial, v[2].serial);
         results[threads - 1].push_back(a);
         const double bound = 2.0 * double(n) * eps * (root ? 0.5 * b : sum_of_abs);
-        if (sum_of_abs == 0.0 || one_block) BOOST_TEST(a == b, name << " n=" << n << ": " << a << " vs serial " << b);
+        if (sum_of_abs == 0.0) BOOST_TEST(a == b, name << " n=" << n << ": " << a << " vs serial " << b);
         else BOOST_TEST(std::abs(a - b) <= bound, name << " n=" << n << ": " << a << " vs serial " << b);
       };
       const double l1 = N_VL1Norm(v[0].serial);
@@ -201,7 +200,7 @@ BOOST_AUTO_TEST_CASE(reductions_are_the_serial_ones_and_do_not_depend_on_threads
       for (int k = 0; k < 2; ++k) {
         BOOST_TEST(mine[k] == N_VDotProd(v[0].mine, ym[k]));
         const double bound = 2.0 * double(n) * eps * abs_dot(v[0].serial, ys[k]);
-        BOOST_TEST(std::abs(mine[k] - serial[k]) <= (one_block ? 0.0 : bound));
+        BOOST_TEST(std::abs(mine[k] - serial[k]) <= bound);
       }
       destroy(v);
     }

@@ -1,11 +1,12 @@
 #!/usr/bin/python3
-"""Kernel study: the four smoothing kernels of sphark (sph.kernel = cubic_spline,
-quintic_spline, wendland_c2, wendland_c4) on two problems.
+"""Kernel study: the five smoothing kernels of sphark (sph.kernel = cubic_spline,
+quintic_spline, wendland_c2, wendland_c4, wendland_c6) on two problems.
 
   shock    The paper's shock tube cases/shock_tube_1d.toml (rk2, K = 0.3, t = 0.3) for each
            kernel at N = 1000 and 10000, with (a) h/dx = the kernel's equal-sigma factor (the
            h/dx giving the cubic spline's standard deviation at h/dx = 1.3, the 1D column of
-           `sphark bench kernels`, Dehnen & Aly 2012) and (b) h/dx = 1.3 for all. Reports
+           `sphark bench kernels`, Dehnen & Aly 2012), (b) h/dx = 1.3 for all and (c) any
+           h/dx of --shock-h (wide kernels: the Wendland functions want h >= 2 dx). Reports
            L1(rho), L1(p), L1(u) at t = 0.3 (the last line of `sphark compare`, window
            |x| < 0.5) and the step count, and checks the cubic spline at 1.3 against the known
            L1(rho) = 0.01649 (N = 1000) and 0.0109 (N = 10000).
@@ -47,7 +48,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-KERNELS = ["cubic_spline", "quintic_spline", "wendland_c2", "wendland_c4"]
+KERNELS = ["cubic_spline", "quintic_spline", "wendland_c2", "wendland_c4", "wendland_c6"]
 HERE = Path(__file__).resolve().parent.parent
 # The known figures of the cubic spline at h/dx = 1.3 (docs/validation.md), with the digits
 # they are quoted to.
@@ -108,9 +109,9 @@ def part_shock(args, factors, work):
     rows, failed = [], False
     done = {}  # (kernel, N, h) -> row, so the cubic spline's equal-sigma run (= 1.3) runs once
     for n in args.counts:
-        for choice in ("equal_sigma", "h1.3"):
+        for choice in ["equal_sigma", "h1.3"] + [f"h{x:g}" for x in args.shock_h if x != 1.3]:
             for k in args.kernels:
-                hf = factors[(k, 1)] if choice == "equal_sigma" else 1.3
+                hf = factors[(k, 1)] if choice == "equal_sigma" else float(choice[1:])
                 key = (k, n, hf)
                 if key in done:
                     row = dict(done[key], h_choice=choice, reused=True)
@@ -144,7 +145,7 @@ def part_shock(args, factors, work):
     print("|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         sup = args.support[(r["kernel"], 1)] * r["h_factor"]
-        label = "equal σ" if r["h_choice"] == "equal_sigma" else "h = 1.3 Δx"
+        label = "equal σ" if r["h_choice"] == "equal_sigma" else f"h = {r['h_choice'][1:]} Δx"
         wall = "(same run)" if r["reused"] else f"{r['wall_s']:.1f}"
         if r["status"] != "ok":
             print(f"| {r['N']} | {label} | {r['kernel']} | {r['h_factor']:.4g} | {sup:.3g} | "
@@ -322,6 +323,8 @@ def main():
     ap.add_argument("--csv", help="write the rows as CSV (with --part all: STEM_shock.csv, "
                     "STEM_lattice.csv)")
     ap.add_argument("--kernels", nargs="+", default=KERNELS, choices=KERNELS)
+    ap.add_argument("--shock-h", nargs="+", type=float, default=[],
+                    help="shock: h/dx values run beside the equal-sigma h and 1.3 (e.g. 2.0 3.0)")
     ap.add_argument("--counts", nargs="+", type=int, default=[1000, 10000],
                     help="shock: particle counts (1000 10000)")
     ap.add_argument("--h-factors", nargs="+", type=float,

@@ -112,7 +112,9 @@ class Arkode final : public Integrator {
     check(ERKStepSetMaxNumSteps(mem_, std::max(1L, s.max_steps)), "ERKStepSetMaxNumSteps");
 
     if (adaptive_) {
-      check(ERKStepSStolerances(mem_, s.rtol, s.atol), "ERKStepSStolerances");
+      // ERKStep's weights w = 1/(rtol |y| + atol) in one pass instead of its four (bitwise the
+      // same: integrate/vectors.hpp).
+      check(ERKStepWFtolerances(mem_, &Arkode::adaptive_weights), "ERKStepWFtolerances");
       check(ERKStepSetStabilityFn(mem_, &Arkode::stability, this), "ERKStepSetStabilityFn");
       check(ERKStepSetCFLFraction(mem_, cfl_fraction), "ERKStepSetCFLFraction");
       // Let the step follow the CFL limit exactly (default bounds ignore growth below 1.5×).
@@ -282,6 +284,11 @@ class Arkode final : public Integrator {
   }
 
   static int no_op_postprocess(sunrealtype, N_Vector, void*) { return 0; }
+
+  static int adaptive_weights(N_Vector y, N_Vector ewt, void* self_ptr) {
+    const auto* self = static_cast<Arkode*>(self_ptr);
+    return error_weights(y, self->settings_.rtol, self->settings_.atol, ewt) ? 0 : -1;
+  }
 
   // Fixed mode's error weights: ERKStep's own constant (SMALL_REAL = DBL_MIN), written once per
   // weight vector (ERKStep has one; a resize makes a new one).

@@ -114,7 +114,9 @@ class Cvode final : public Integrator {
     check(CVodeSetErrHandlerFn(mem_, &Cvode::error_handler, this), "CVodeSetErrHandlerFn");
     check(CVodeInit(mem_, &Cvode::callback, t_, y_.get()), "CVodeInit");
     check(CVodeSetUserData(mem_, this), "CVodeSetUserData");
-    check(CVodeSStolerances(mem_, settings_.rtol, settings_.atol), "CVodeSStolerances");
+    // CVODE's weights w = 1/(rtol |y| + atol), computed in one pass instead of its four
+    // (bitwise the same: integrate/vectors.hpp).
+    check(CVodeWFtolerances(mem_, &Cvode::weights), "CVodeWFtolerances");
     nls_ = SUNNonlinSol_FixedPoint(y_.get(), 0, vectors_->context());
     if (!nls_) throw std::runtime_error("SUNNonlinSol_FixedPoint failed");
     check(CVodeSetNonlinearSolver(mem_, nls_), "CVodeSetNonlinearSolver");
@@ -130,6 +132,11 @@ class Cvode final : public Integrator {
     if (nls_) SUNNonlinSolFree(nls_);
     mem_ = nullptr;
     nls_ = nullptr;
+  }
+
+  static int weights(N_Vector y, N_Vector ewt, void* self_ptr) {
+    const auto* self = static_cast<Cvode*>(self_ptr);
+    return error_weights(y, self->settings_.rtol, self->settings_.atol, ewt) ? 0 : -1;
   }
 
   static int callback(sunrealtype t, N_Vector y, N_Vector ydot, void* self_ptr) {

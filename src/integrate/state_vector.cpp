@@ -4,9 +4,12 @@
 // * Element-wise operations compute, element by element, the expressions of SUNDIALS' serial
 //   vector (its special cases included: a = b gives c(x + y), not a x + b y): results are bitwise
 //   those of NVECTOR_SERIAL, for any thread count.
-// * Reductions (dot products, norms, sums) sum fixed blocks of `block` values, each in index
-//   order, then the block sums in block order: the same result for any thread count. A vector of
-//   at most one block sums exactly as the serial vector does.
+// * Reductions (dot products, norms, sums) sum fixed blocks of `block` values, then the block
+//   sums in block order: the same result for any thread count. Within a block, value i goes to
+//   lane i mod 8 of eight running sums, combined as ((l0+l1)+(l2+l3))+((l4+l5)+(l6+l7)): the
+//   loop vectorises (a single running sum is a chain of dependent additions, 2-3x slower than a
+//   linear sum over the same data). The sums differ from the serial vector's single running sum
+//   by round-off (bounded in tests/test_vectors.cpp).
 // * Minima and maxima are order-free.
 // * The fused and vector-array operations are implemented (one pass over memory per stage
 //   instead of one per term), with the arithmetic of SUNDIALS' generic forms over the standard
@@ -93,25 +96,32 @@ void each(N_Vector v, F f) {
   for (std::size_t i = 0; i < n; ++i) f(i);
 }
 
+// Σ_{i in [b, e)} term(i) in eight lanes (see the top); b is a multiple of 8.
+template <class F>
+double block_sum(std::size_t b, std::size_t e, F term) {
+  double l[8] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+  std::size_t i = b;
+  for (; i + 8 <= e; i += 8) {
+#pragma omp simd
+    for (int k = 0; k < 8; ++k) l[k] += term(i + std::size_t(k));
+  }
+  for (int k = 0; i < e; ++i, ++k) l[k] += term(i);
+  return ((l[0] + l[1]) + (l[2] + l[3])) + ((l[4] + l[5]) + (l[6] + l[7]));
+}
+
 // Σ_i term(i) in fixed blocks (see the top).
 template <class F>
 double sum(N_Vector v, F term) {
+  static_assert(block % 8 == 0);
   const std::size_t n = N(v);
   const std::size_t nb = n == 0 ? 0 : (n + block - 1) / block;
-  if (nb <= 1) {
-    double s = 0.0;
-    for (std::size_t i = 0; i < n; ++i) s += term(i);
-    return s;
-  }
+  if (nb <= 1) return block_sum(0, n, term);
   std::vector<double>& partial = C(v)->partial;
   partial.assign(nb, 0.0);
   const int nt = threads_for(v);
 #pragma omp parallel for num_threads(nt) schedule(static)
   for (std::size_t b = 0; b < nb; ++b) {
-    const std::size_t end = std::min(n, (b + 1) * block);
-    double s = 0.0;
-    for (std::size_t i = b * block; i < end; ++i) s += term(i);
-    partial[b] = s;
+    partial[b] = block_sum(b * block, std::min(n, (b + 1) * block), term);
   }
   double s = 0.0;
   for (double p : partial) s += p;
@@ -275,10 +285,35 @@ double dot(N_Vector x, N_Vector y) {
   return sum(x, [=](std::size_t i) { return xd[i] * yd[i]; });
 }
 
+// max |x_i| in eight lanes per thread (|x| ≥ 0 has one zero, and a comparison never selects a
+// NaN, as in the serial vector): exactly the serial vector's value, but vectorised.
 double max_norm(N_Vector x) {
   Timed timed(x);
   const double* xd = D(x);
-  return extreme(x, 0.0, [=](std::size_t i) { return std::abs(xd[i]); }, [](double a, double b) { return a > b; });
+  const std::size_t n = N(x);
+  const int nt = threads_for(x);
+  std::vector<double> part(static_cast<std::size_t>(nt), 0.0);
+#pragma omp parallel num_threads(nt)
+  {
+    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+    const std::size_t i0 = n * t / std::size_t(nt) / 8 * 8, i1 = t + 1 == std::size_t(nt) ? n : n * (t + 1) / std::size_t(nt) / 8 * 8;
+    double l[8] = {0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0};
+    std::size_t i = i0;
+    for (; i + 8 <= i1; i += 8) {
+#pragma omp simd
+      for (int k = 0; k < 8; ++k) {
+        const double a = std::abs(xd[i + std::size_t(k)]);
+        l[k] = a > l[k] ? a : l[k];
+      }
+    }
+    double m = 0.0;
+    for (; i < i1; ++i) m = std::abs(xd[i]) > m ? std::abs(xd[i]) : m;
+    for (double v : l) m = v > m ? v : m;
+    part[t] = m;
+  }
+  double m = 0.0;
+  for (double p : part) m = p > m ? p : m;
+  return m;
 }
 
 double wsqrsum(N_Vector x, N_Vector w) {
@@ -607,6 +642,30 @@ N_Vector new_state_vector(SUNContext ctx, std::size_t length, int threads, std::
 }
 
 bool is_state_vector(N_Vector v) { return v && v->ops && v->ops->nvgetvectorid == get_id; }
+
+bool error_weights(N_Vector y, double rtol, double atol, N_Vector w) {
+  const std::size_t n = static_cast<std::size_t>(N_VGetLength(y));
+  const double* yd = N_VGetArrayPointer(y);
+  double* wd = N_VGetArrayPointer(w);
+  // Each operation rounded as SUNDIALS' sequence rounds it (no contraction in this file).
+  auto weight = [=](std::size_t i) { wd[i] = 1.0 / (rtol * std::abs(yd[i]) + atol); };
+  if (is_state_vector(y) && is_state_vector(w)) {
+    Timed timed(w);
+    if (atol <= 0.0) {  // SUNDIALS tests the denominators only then
+      const double m = extreme(y, std::numeric_limits<double>::infinity(),
+                               [=](std::size_t i) { return rtol * std::abs(yd[i]) + atol; },
+                               [](double a, double b) { return a < b; });
+      if (m <= 0.0) return false;
+    }
+    each(w, weight);
+    return true;
+  }
+  if (atol <= 0.0)
+    for (std::size_t i = 0; i < n; ++i)
+      if (!(rtol * std::abs(yd[i]) + atol > 0.0)) return false;
+  for (std::size_t i = 0; i < n; ++i) weight(i);
+  return true;
+}
 
 void set_state_vector_threads(N_Vector v, int threads) {
   if (is_state_vector(v)) C(v)->threads = threads;

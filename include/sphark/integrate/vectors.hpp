@@ -42,6 +42,12 @@ inline std::span<double> values(N_Vector v) { return {vector_data(v), local_leng
 N_Vector new_state_vector(SUNContext ctx, std::size_t length, int threads, std::shared_ptr<VectorTimes> times);
 bool is_state_vector(N_Vector v);
 
+// The error weights of scalar tolerances, w_i = 1 / (rtol |y_i| + atol), in one pass over the
+// state (ARKODE's and CVODE's own functions make four: |y|, × rtol, + atol, 1/x, rounded as
+// here: bitwise the same weights), on the vector's threads. False, w undefined, when atol ≤ 0
+// and some rtol |y_i| + atol is not > 0 (SUNDIALS' test). Any vector with an array.
+bool error_weights(N_Vector y, double rtol, double atol, N_Vector w);
+
 class StateVectors {
  public:
   // A new SUNDIALS context; the vectors' operations on `threads` threads (0: OpenMP's default).

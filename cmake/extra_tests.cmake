@@ -15,6 +15,16 @@ foreach(t bad_inputs overwrite unwritable_output sigkill restart_rk2 restart_ark
   set_tests_properties(cli_${t} PROPERTIES LABELS "cli" TIMEOUT 300)
 endforeach()
 
+# How the output files are created (issue 15): full disk, -f, concurrent runs, exclusive
+# creation, paths checked before set-up, errors under -q, odd paths.
+set(_cli_output ${PROJECT_SOURCE_DIR}/tests/cli/cli_output_tests.py)
+foreach(t full_disk replace_keeps_old_until_first_snapshot concurrent_runs exclusive_creation
+          paths_checked_before_setup quiet_errors path_messages)
+  add_test(NAME cli_output_${t}
+           COMMAND ${SPHARK_PYTHON} ${_cli_output} $<TARGET_FILE:sphark_cli> ${PROJECT_SOURCE_DIR} ${t})
+  set_tests_properties(cli_output_${t} PROPERTIES LABELS "cli" TIMEOUT 300)
+endforeach()
+
 add_test(NAME install_consumers
          COMMAND ${PROJECT_SOURCE_DIR}/tests/install/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
                  ${SPHARK_PYTHON})

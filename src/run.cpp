@@ -226,12 +226,23 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
   const auto wall0 = Clock::now();
   RunSummary summary;
   summary.output = !opt.output.empty() ? opt.output : !scene.output.file.empty() ? scene.output.file : scene.name + ".h5";
+  // Neither output file may be one of the inputs, not even with overwrite.
+  for (const std::string& written : {summary.output, io::xdmf_path_for(summary.output)}) {
+    std::error_code ec;
+    if (!opt.restart.empty() && std::filesystem::equivalent(written, opt.restart, ec))
+      throw CaseError("--restart " + opt.restart + ": the output must be another file (-o FILE; it writes " +
+                      written + ")");
+    if (!opt.case_file.empty() && std::filesystem::equivalent(written, opt.case_file, ec))
+      throw CaseError(written + ": is the case file " + opt.case_file + "; the output (" + summary.output +
+                      " and its .xmf) must be another file (-o FILE)");
+  }
+  // The output is opened (both paths checked, the lock taken, the temporary created) before
+  // the restart is read and the particles are made, so a path that cannot be written fails
+  // first; until the first snapshot an existing output is left as it is.
+  io::SnapshotWriter out(summary.output, scene.dimension, scene.gamma, scene.case_text, opt.overwrite);
   std::optional<StartPoint> start;
   std::size_t restart_index = 0;
   if (!opt.restart.empty()) {
-    std::error_code ec;
-    if (std::filesystem::equivalent(summary.output, opt.restart, ec))
-      throw CaseError("--restart " + opt.restart + ": the output must be another file (-o FILE)");
     start = load_restart(scene, opt.restart, opt.restart_snapshot);
     restart_index = start->snapshot;
   }
@@ -245,8 +256,6 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
   summary.spacing = sim.initial_conditions().spacing;
   summary.h = system.h();
 
-  // The output is opened before any step, so a path that cannot be written fails first.
-  io::SnapshotWriter out(summary.output, scene.dimension, scene.gamma, scene.case_text, opt.overwrite);
 
   std::ostream* log = opt.verbosity == Verbosity::quiet ? nullptr : opt.log;
   const std::size_t boundary_particles = system.particle_count() - summary.particles + system.halo().size();
@@ -276,6 +285,8 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
   summary.counters = sim.integrator().counters();
   summary.final = totals(system, sim.state());
   summary.wall_seconds = std::chrono::duration<double>(Clock::now() - wall0).count();
+  // --quiet silences progress and the summary, never an error.
+  if (!log && opt.log && summary.failed) *opt.log << "sphark: FAILED: " << summary.error << "\n";
   if (log) {
     double p0 = 0.0, dp = 0.0;
     for (int d = 0; d < 3; ++d) {

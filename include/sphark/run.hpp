@@ -24,6 +24,7 @@ enum class Verbosity { quiet, normal, verbose };
 struct RunOptions {
   std::string output;          // overrides scene.output.file when not empty
   bool overwrite = false;      // replace an existing output file
+  std::string case_file;       // the case file read, when there is one: never an output, even with overwrite
   int threads = 0;             // 0: OpenMP's default (OMP_NUM_THREADS)
   Verbosity verbosity = Verbosity::normal;
   bool progress = false;       // a live progress line (the CLI sets it when stderr is a terminal)

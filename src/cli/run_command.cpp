@@ -2,6 +2,7 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 #include "commands.hpp"
@@ -12,8 +13,18 @@ namespace sphark::cli {
 namespace {
 
 int run_command(const std::string& case_path, const std::vector<std::string>& sets, const std::string& output,
-                bool force, int threads, bool quiet, bool verbose, const std::string& restart,
+                bool output_given, bool force, int threads, bool quiet, bool verbose, const std::string& restart,
                 long restart_snapshot) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(case_path, ec)) {
+    std::cerr << "sphark: " << case_path << ": is a directory, not a case file\n";
+    return ::sphark::exit_bad_input;
+  }
+  // An empty -o would otherwise mean "the default name": a file the user did not ask for.
+  if (output_given && output.empty()) {
+    std::cerr << "sphark: -o/--output: empty output path (give a file name, or leave -o out for the default)\n";
+    return ::sphark::exit_io_error;
+  }
   ::sphark::Scene scene;
   try {
     scene = ::sphark::load_scene(case_path, sets);
@@ -24,6 +35,7 @@ int run_command(const std::string& case_path, const std::vector<std::string>& se
   ::sphark::RunOptions opt;
   opt.output = output;
   opt.overwrite = force;
+  opt.case_file = case_path;
   opt.threads = threads;
   opt.verbosity = quiet ? ::sphark::Verbosity::quiet : verbose ? ::sphark::Verbosity::verbose : ::sphark::Verbosity::normal;
   opt.progress = isatty(fileno(stderr)) != 0;
@@ -59,7 +71,8 @@ Command add_run(CLI::App& app) {
   run->add_option("--set", o->sets,
                   "Override a case key with a TOML value, e.g. --set particles.count=200 "
                   "--set integrator.method=arkode --set output.times=[0.1,0.3]");
-  run->add_option("-o,--output", o->output, "Output HDF5 file (default: output.file of the case, else CASE.h5)");
+  auto* output = run->add_option("-o,--output", o->output,
+                                 "Output HDF5 file (default: output.file of the case, else CASE.h5)");
   run->add_flag("-f,--force", o->force, "Overwrite an existing output file");
   run->add_option("--threads", o->threads, "Threads of the Rhs (default: OMP_NUM_THREADS or all cores)")
       ->check(CLI::NonNegativeNumber);
@@ -71,10 +84,10 @@ Command add_run(CLI::App& app) {
   run->add_option("--restart-snapshot", o->restart_snapshot,
                   "Snapshot of the --restart file to continue from: 0, 1, ... or -1 (the last, default), -2, ...")
       ->needs(r);
-  return [run, o]() -> int {
+  return [run, o, output]() -> int {
     if (!*run) return -1;
-    return run_command(o->case_path, o->sets, o->output, o->force, o->threads, o->quiet, o->verbose, o->restart,
-                       o->restart_snapshot);
+    return run_command(o->case_path, o->sets, o->output, output->count() > 0, o->force, o->threads, o->quiet,
+                       o->verbose, o->restart, o->restart_snapshot);
   };
 }
 

@@ -12,6 +12,9 @@
 
 #include <hdf5.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <cstring>
 #include <exception>
@@ -24,6 +27,7 @@
 #include <string_view>
 #include <utility>
 
+#include "output_files.hpp"
 #include "xdmf.hpp"
 
 namespace sphark::io {
@@ -46,6 +50,8 @@ std::string take_hdf5_error() {
   std::string detail;
   H5Ewalk2(H5E_DEFAULT, H5E_WALK_UPWARD, keep_innermost_error, &detail);
   H5Eclear2(H5E_DEFAULT);
+  // Some of HDF5's texts hold a newline (after the time of a failed write): messages are one line.
+  std::replace(detail.begin(), detail.end(), '\n', ' ');
   return detail;
 }
 
@@ -404,11 +410,24 @@ struct SnapshotWriter::Impl {
         path(p),
         xmf_path(xdmf_path_for(p)),
         h5_basename(std::filesystem::path(p).filename().string()),
+        tmp_path(detail::temporary_path_for(p)),
         dim(d) {}
 
   Ctx ctx;
   std::string path, xmf_path, h5_basename;
+  // The file is written as tmp_path until its first snapshot is complete (or flush/close),
+  // then renamed to path: an existing output is replaced only by a file with a snapshot.
+  std::string tmp_path;
   int dim;
+  bool overwrite = false;
+  bool committed = false;  // tmp_path renamed to path
+  bool io_failed = false;  // an HDF5 write failed: its state is unknown, nothing more is written
+  // Exceptions in flight at construction: the destructor tells unwinding from a normal end.
+  int uncaught = std::uncaught_exceptions();
+  std::uint64_t last_growth = 0;  // bytes the last snapshot added to the file
+  // Declared before the file: released after it is closed and the temporary removed.
+  detail::OutputLock lock;
+  detail::Fd space_fd;  // the file, opened again by this code to reserve disk space
   Handle file;
   Handle ocpl;  // object creation properties shared by groups and datasets
   Handle series[kSeriesCount];
@@ -634,6 +653,94 @@ struct SnapshotWriter::Impl {
     open = false;
     return file.close() >= 0;
   }
+
+  // ---- Disk space. HDF5 cannot undo a failed write: a flush that fails part way on a full
+  // disk or at the size limit has already rewritten the superblock with an end beyond the
+  // data, and the file (every snapshot in it) no longer opens; closing such a file fails
+  // again at exit and crashes in HDF5's clean-up. So the space a snapshot needs is reserved
+  // before HDF5 writes any of it, and when it cannot be, nothing is written.
+
+  std::uint64_t file_end() const {
+    hsize_t size = 0;
+    if (H5Fget_filesize(f(), &size) < 0) H5Eclear2(H5E_DEFAULT);
+    struct stat st {};
+    const std::uint64_t on_disk = space_fd && ::fstat(space_fd.get(), &st) == 0 ? static_cast<std::uint64_t>(st.st_size) : 0;
+    return std::max<std::uint64_t>(size, on_disk);
+  }
+
+  static constexpr std::uint64_t metadata_margin = 64 * 1024;  // object headers, heaps, B-trees
+
+  std::uint64_t diagnostics_bytes() const {
+    // Pending rows plus a new chunk of every series (7 series, up to D + 6 values a row).
+    return (pending.size() + 2 * diagnostics_chunk_rows) * 8 * static_cast<std::uint64_t>(6 + dim);
+  }
+
+  // An upper estimate of what writing `s` adds: its arrays, and at least what the last one
+  // added (so that a snapshot holding more than these arrays is still covered), plus room for
+  // the diagnostics and the metadata.
+  std::uint64_t snapshot_bytes(const SnapshotData& s) const {
+    const std::uint64_t n = s.n, d = static_cast<std::uint64_t>(dim);
+    std::uint64_t b = 8 * n * (2 * d + 5);
+    if (dim == 1) b += 24 * n;                          // /xdmf/position_xyz
+    if (connectivity_sizes.count(s.n) == 0) b += 8 * n;  // /xdmf/connectivity_<n>
+    return std::max(b, last_growth) + diagnostics_bytes() + metadata_margin;
+  }
+
+  // Throws (having written nothing) unless `bytes` more can be written.
+  void reserve(std::uint64_t bytes, const std::string& what) const {
+    if (!space_fd) return;
+    const std::string why = detail::reserve_space(space_fd.get(), file_end() + bytes);
+    if (why.empty()) return;
+    const std::string kept =
+        !committed ? "nothing was written (an existing output is unchanged)"
+        : snapshots == 0 ? "the file has no snapshot"
+                         : "the file keeps its " + std::to_string(snapshots) + " complete snapshot" +
+                               (snapshots == 1 ? " (0)" : "s (0 to " + std::to_string(snapshots - 1) + ")");
+    ctx.fail_plain("no space for " + what + ": " + why + "; " + kept);
+  }
+
+  // ---- Moving into place.
+
+  // Renames the temporary to `path` and, given its text, writes the .xmf beside it (written
+  // first under its own temporary name, renamed second: a reader never sees a .xmf naming
+  // snapshots the .h5 does not have yet).
+  void commit(const std::string* xmf_text) {
+    const std::string xmf_tmp = detail::temporary_path_for(xmf_path);
+    if (xmf_text != nullptr) detail::write_text_file(xmf_tmp, *xmf_text);
+    try {
+      detail::rename_into_place(tmp_path, path, overwrite);
+    } catch (...) {
+      detail::remove_file(xmf_tmp);
+      throw;
+    }
+    committed = true;
+    if (xmf_text != nullptr) {
+      detail::rename_into_place(xmf_tmp, xmf_path, overwrite);
+    } else if (overwrite) {
+      // A companion left by an earlier run would describe snapshots this file does not have.
+      detail::remove_file(xmf_path);
+    }
+  }
+
+  // The buffered rows, then a flush: what makes the snapshots so far durable.
+  void write_diagnostics_and_flush() {
+    try {
+      write_pending_diagnostics();
+      flush_file();
+    } catch (...) {
+      io_failed = true;
+      throw;
+    }
+  }
+
+  // Gives up a file that never got into place: the temporary goes, an old output stays.
+  void discard() noexcept {
+    if (file) close_all();
+    open = false;
+    space_fd.reset();
+    if (!committed) detail::remove_file(tmp_path);
+    lock.release();
+  }
 };
 
 SnapshotWriter::SnapshotWriter(const std::string& path, int dimension, double gamma,
@@ -642,48 +749,51 @@ SnapshotWriter::SnapshotWriter(const std::string& path, int dimension, double ga
     throw std::invalid_argument("sphark::io: '" + path + "': dimension must be 1, 2 or 3, not " +
                                 std::to_string(dimension));
   }
+  if (path.empty()) throw std::invalid_argument("sphark::io: empty output path");
   auto impl = std::make_unique<Impl>(path, dimension);
-  if (path.empty() || impl->xmf_path == path) {
+  if (impl->xmf_path == path) {
     throw std::invalid_argument("sphark::io: '" + path +
-                                "': not a usable output path (it must not be empty or end in .xmf)");
+                                "': not a usable output path (it must not end in .xmf, the name of its XDMF companion)");
   }
   QuietHdf5 quiet;
-  const auto refuse = [&](const std::string& reason) {
-    throw std::runtime_error("sphark::io: cannot create '" + path + "': " + reason);
-  };
-  std::error_code ec;
-  const std::filesystem::path fs_path(path);
-  if (!overwrite && std::filesystem::exists(fs_path, ec)) {
-    refuse("the file already exists (and overwrite is false)");
-  }
-  const std::filesystem::path parent = fs_path.parent_path();
-  if (!parent.empty() && !std::filesystem::is_directory(parent, ec)) {
-    refuse("directory '" + parent.string() + "' does not exist");
-  }
-  // EXCL as well as the check above, so that a file appearing in between is not clobbered.
-  const hid_t id = H5Fcreate(path.c_str(), overwrite ? H5F_ACC_TRUNC : H5F_ACC_EXCL, H5P_DEFAULT,
-                             H5P_DEFAULT);
+  // Both files are checked before anything is created, and again by the renames that put
+  // them in place (which never replace a file without `overwrite`).
+  detail::check_creatable(path, overwrite);
+  detail::check_creatable(impl->xmf_path, overwrite);
+  impl->lock = detail::OutputLock(path);
+  impl->overwrite = overwrite;
+  // A temporary left by a run that was killed is this output's own (we hold its lock); it is
+  // unlinked rather than truncated, so that a symbolic link there is not written through.
+  detail::remove_file(impl->tmp_path);
+  const std::uint64_t layout_bytes = Impl::metadata_margin + 2 * case_text.size();
+  detail::check_free_space(impl->tmp_path, layout_bytes);
+  const hid_t id = H5Fcreate(impl->tmp_path.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT);
   if (id < 0) {
     const std::string detail = take_hdf5_error();
-    refuse(detail.empty() ? std::string("HDF5 could not create the file") : detail);
+    throw std::runtime_error("sphark::io: cannot create '" + path + "' (as '" + impl->tmp_path + "'): " +
+                             (detail.empty() ? std::string("HDF5 could not create the file") : detail));
   }
   impl->file = Handle(id, H5Fclose);
+  impl->open = true;
   try {
+    impl->space_fd = detail::Fd(::open(impl->tmp_path.c_str(), O_RDWR | O_CLOEXEC));
+    impl->reserve(layout_bytes, "the file's layout");
     impl->create_layout(gamma, case_text);
     impl->flush_file();
   } catch (...) {
-    impl->close_all();
-    std::filesystem::remove(fs_path, ec);
+    impl->discard();
     throw;
   }
-  impl->open = true;
-  // A companion left by an earlier run would describe snapshots this file does not have.
-  std::filesystem::remove(impl->xmf_path, ec);
   impl_ = std::move(impl);
 }
 
 SnapshotWriter::~SnapshotWriter() {
   if (!impl_ || !impl_->open) return;
+  // Unwinding (an error on the way) before the first snapshot: the old output stays as it was.
+  if (std::uncaught_exceptions() > impl_->uncaught && !impl_->committed) {
+    impl_->discard();
+    return;
+  }
   try {
     close();
   } catch (const std::exception& e) {
@@ -707,11 +817,15 @@ void SnapshotWriter::write_snapshot(const SnapshotData& snapshot) {
   if (!impl_ || !impl_->open) throw std::logic_error("sphark::io: write_snapshot on a closed writer");
   Impl& im = *impl_;
   im.validate(snapshot);
+  if (im.io_failed) im.ctx.fail_plain("an earlier write failed; nothing more is written");
   QuietHdf5 quiet;
   const std::size_t index = im.snapshots;
+  const std::uint64_t before = im.file_end();
+  im.reserve(im.snapshot_bytes(snapshot), "snapshot " + std::to_string(index));
   try {
     im.write_snapshot_objects(snapshot, index);
   } catch (...) {
+    im.io_failed = true;
     im.remove_partial_snapshot(index);
     throw;
   }
@@ -720,9 +834,14 @@ void SnapshotWriter::write_snapshot(const SnapshotData& snapshot) {
   // every time, which costs O(snapshots) bytes per snapshot: ~1.6 kB per grid.
   im.xdmf_grids += detail::render_xdmf_grid(
       im.h5_basename, im.dim, detail::XdmfGrid{index, snapshot.time, snapshot.step, snapshot.n});
-  im.write_pending_diagnostics();
-  im.flush_file();
-  detail::write_file_atomically(im.xmf_path, detail::render_xdmf_document(im.xdmf_grids));
+  im.write_diagnostics_and_flush();
+  im.last_growth = im.file_end() - std::min(before, im.file_end());
+  const std::string xmf = detail::render_xdmf_document(im.xdmf_grids);
+  if (!im.committed) {
+    im.commit(&xmf);
+  } else {
+    detail::write_file_atomically(im.xmf_path, xmf);
+  }
 }
 
 void SnapshotWriter::append_diagnostics(const DiagnosticsRow& row) {
@@ -733,10 +852,12 @@ void SnapshotWriter::append_diagnostics(const DiagnosticsRow& row) {
 }
 
 void SnapshotWriter::flush() {
-  if (!impl_ || !impl_->open) return;
+  if (!impl_ || !impl_->open || impl_->io_failed) return;
   QuietHdf5 quiet;
-  impl_->write_pending_diagnostics();
-  impl_->flush_file();
+  Impl& im = *impl_;
+  im.reserve(im.diagnostics_bytes() + Impl::metadata_margin, "the diagnostics");
+  im.write_diagnostics_and_flush();
+  if (!im.committed) im.commit(nullptr);
 }
 
 void SnapshotWriter::close() {
@@ -744,12 +865,27 @@ void SnapshotWriter::close() {
   QuietHdf5 quiet;
   Impl& im = *impl_;
   std::exception_ptr error;
-  try {
-    im.write_pending_diagnostics();
-  } catch (...) {
-    error = std::current_exception();
+  // After a failed write nothing more is written (see Impl::reserve); rows that do not fit
+  // are dropped rather than risk the snapshots already in the file.
+  if (!im.io_failed && !im.pending.empty()) {
+    try {
+      im.reserve(im.diagnostics_bytes() + Impl::metadata_margin,
+                 std::to_string(im.pending.size()) + " diagnostics rows after the last snapshot");
+      im.write_pending_diagnostics();
+    } catch (...) {
+      error = std::current_exception();
+    }
   }
   const bool closed = im.close_all();
+  if (closed && !error && !im.committed) {
+    try {
+      im.commit(nullptr);
+    } catch (...) {
+      error = std::current_exception();
+    }
+  }
+  if (im.space_fd) detail::release_reserved_space(im.space_fd.get());
+  im.discard();  // the temporary if it never got into place; the lock
   if (error) std::rethrow_exception(error);
   if (!closed) im.ctx.fail("cannot close the file");
 }

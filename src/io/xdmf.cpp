@@ -32,6 +32,7 @@
 #include <stdexcept>
 #include <system_error>
 
+#include "output_files.hpp"
 #include "sphark/io/hdf5_output.hpp"
 
 namespace sphark::io {
@@ -167,26 +168,26 @@ std::string render_xdmf_document(const std::string& rendered_grids) {
   return out;
 }
 
-void write_file_atomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
-    if (!f) throw std::runtime_error("sphark::io: cannot create XDMF file '" + tmp + "'");
-    f.write(text.data(), static_cast<std::streamsize>(text.size()));
-    f.flush();
-    if (!f) {
-      std::error_code ignored;
-      std::filesystem::remove(tmp, ignored);
-      throw std::runtime_error("sphark::io: cannot write XDMF file '" + tmp + "'");
-    }
+void write_text_file(const std::string& path, const std::string& text) {
+  std::ofstream f(path, std::ios::binary | std::ios::trunc);
+  if (!f) throw std::runtime_error("sphark::io: cannot create XDMF file '" + path + "'");
+  f.write(text.data(), static_cast<std::streamsize>(text.size()));
+  f.flush();
+  if (!f) {
+    f.close();
+    remove_file(path);
+    throw std::runtime_error("sphark::io: cannot write XDMF file '" + path + "'");
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(tmp, ignored);
-    throw std::runtime_error("sphark::io: cannot rename '" + tmp + "' to '" + path +
-                             "': " + ec.message());
+}
+
+void write_file_atomically(const std::string& path, const std::string& text) {
+  const std::string tmp = temporary_path_for(path);
+  write_text_file(tmp, text);
+  try {
+    rename_into_place(tmp, path, true);
+  } catch (...) {
+    remove_file(tmp);
+    throw;
   }
 }
 

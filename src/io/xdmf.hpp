@@ -37,6 +37,10 @@ std::string render_xdmf_grid(const std::string& h5_basename, int dimension, cons
 // The whole document around the already rendered grids (concatenated render_xdmf_grid).
 std::string render_xdmf_document(const std::string& rendered_grids);
 
+// Writes `text` to `path` (created or truncated); a partly written file is removed.
+// Throws std::runtime_error.
+void write_text_file(const std::string& path, const std::string& text);
+
 // Writes `text` to `path` by writing `path`.tmp and renaming it over `path`, so that a
 // reader (or a crash) never sees a partly written file. Throws std::runtime_error.
 void write_file_atomically(const std::string& path, const std::string& text);

@@ -18,7 +18,14 @@
 //
 // Durability: write_snapshot() ends with a global H5Fflush, so a process killed at any
 // later point (even by SIGKILL) leaves a file that opens with every snapshot written so
-// far and every diagnostics row appended before that snapshot.
+// far and every diagnostics row appended before that snapshot. The disk space a snapshot
+// needs is reserved before HDF5 writes any of it; when it cannot be (full disk, size limit)
+// write_snapshot throws having written nothing, and the file keeps the snapshots before.
+//
+// Creation (docs/output.md "How the files are created"): the writer takes an exclusive lock
+// (PATH.lock, flock) for its lifetime and writes PATH.tmp; the first complete snapshot (or
+// flush(), or close()) renames it to PATH and writes the .xmf. Until then an existing PATH
+// and .xmf are untouched; a writer destroyed by an exception before that removes PATH.tmp.
 //
 // This header deliberately keeps the HDF5 C API (and its types) out: see the pimpl.
 #pragma once
@@ -58,13 +65,18 @@ struct DiagnosticsRow {
 
 class SnapshotWriter {
  public:
-  // Creates `path` (and, at the first snapshot, xdmf_path_for(path)).
-  // Throws std::runtime_error naming the path and the reason if the file exists and
-  // `overwrite` is false, or if it cannot be created; std::invalid_argument if
-  // `dimension` is not 1, 2 or 3.
+  // Checks `path` and xdmf_path_for(path), locks the output and creates `path`.tmp (renamed
+  // to `path` at the first snapshot, when the .xmf is written too). Throws
+  // std::runtime_error naming the path and the reason if either file exists and `overwrite`
+  // is false, is a directory or not a regular file, if its directory is missing or not
+  // writable, if another writer holds the output's lock, or if it cannot be created;
+  // std::invalid_argument if `path` is empty or ends in .xmf, or `dimension` is not 1, 2 or 3.
   SnapshotWriter(const std::string& path, int dimension, double gamma,
                  const std::string& case_text, bool overwrite);
-  ~SnapshotWriter();  // closes (and flushes); never throws (reports failures on stderr)
+  // Closes (and flushes) like close(); never throws (reports failures on stderr). Destroyed
+  // by an exception before the first snapshot, it removes the temporary instead: an existing
+  // output stays as it was.
+  ~SnapshotWriter();
   SnapshotWriter(const SnapshotWriter&) = delete;
   SnapshotWriter& operator=(const SnapshotWriter&) = delete;
   SnapshotWriter(SnapshotWriter&&) noexcept;
@@ -80,10 +92,12 @@ class SnapshotWriter {
   // Buffers a row in memory; it is written at the next snapshot, flush() or close().
   void append_diagnostics(const DiagnosticsRow& row);
 
-  // Writes the buffered diagnostics rows and flushes the file to disk. No-op after close().
+  // Writes the buffered diagnostics rows and flushes the file to disk (and renames it into
+  // place if no snapshot did yet). No-op after close().
   void flush();
 
-  // Writes the buffered rows and closes the file. Idempotent.
+  // Writes the buffered rows, closes the file (renaming it into place if no snapshot did
+  // yet) and releases the lock. Idempotent.
   void close();
 
   bool is_open() const;

@@ -676,14 +676,15 @@ struct SnapshotWriter::Impl {
   }
 
   // An upper estimate of what writing `s` adds: its arrays, and at least what the last one
-  // added (so that a snapshot holding more than these arrays is still covered), plus room for
-  // the diagnostics and the metadata.
+  // added (so that a snapshot holding more than these arrays is still covered; for the first,
+  // half as much again), plus room for the diagnostics and the metadata.
   std::uint64_t snapshot_bytes(const SnapshotData& s) const {
     const std::uint64_t n = s.n, d = static_cast<std::uint64_t>(dim);
     std::uint64_t b = 8 * n * (2 * d + 5);
     if (dim == 1) b += 24 * n;                          // /xdmf/position_xyz
     if (connectivity_sizes.count(s.n) == 0) b += 8 * n;  // /xdmf/connectivity_<n>
-    return std::max(b, last_growth) + diagnostics_bytes() + metadata_margin;
+    const std::uint64_t arrays = last_growth > 0 ? std::max(b, last_growth) : b + b / 2;
+    return arrays + diagnostics_bytes() + metadata_margin;
   }
 
   // Throws (having written nothing) unless `bytes` more can be written.
@@ -790,13 +791,17 @@ SnapshotWriter::SnapshotWriter(const std::string& path, int dimension, double ga
 SnapshotWriter::~SnapshotWriter() {
   if (!impl_ || !impl_->open) return;
   // Unwinding (an error on the way) before the first snapshot: the old output stays as it was.
-  if (std::uncaught_exceptions() > impl_->uncaught && !impl_->committed) {
+  const bool unwinding = std::uncaught_exceptions() > impl_->uncaught;
+  if (unwinding && !impl_->committed) {
     impl_->discard();
     return;
   }
   try {
     close();
   } catch (const std::exception& e) {
+    // While unwinding, the error in flight is the one to report (a failed close then follows
+    // from it: the rows after the last snapshot did not fit either), so one line, not two.
+    if (unwinding) return;
     std::cerr << "sphark::io: error while closing '" << impl_->path << "': " << e.what() << '\n';
   } catch (...) {
     std::cerr << "sphark::io: unknown error while closing '" << impl_->path << "'\n";

@@ -507,6 +507,75 @@ BOOST_FIXTURE_TEST_CASE(refuses_to_overwrite_unless_asked, NoLeakedHandles) {
   BOOST_TEST(!fs::exists(xdmf_path_for(path)));
 }
 
+// With overwrite the old file and its .xmf stay as they were until the new file has a
+// snapshot; a second writer of the same output is refused meanwhile (docs/output.md).
+BOOST_FIXTURE_TEST_CASE(replacing_keeps_the_old_files_until_the_first_snapshot, NoLeakedHandles) {
+  TempDir dir;
+  const std::string path = dir.file("run.h5");
+  const ParticleArrays old_snap(2, 5, 0), new_snap(3, 4, 1);
+  {
+    SnapshotWriter w(path, 2, 1.4, "old", false);
+    w.write_snapshot(old_snap.data());
+  }
+  const std::string old_h5 = read_text(path), old_xmf = read_text(xdmf_path_for(path));
+  {
+    SnapshotWriter w(path, 3, 1.4, "new", true);
+    BOOST_TEST(read_text(path) == old_h5);
+    BOOST_TEST(read_text(xdmf_path_for(path)) == old_xmf);
+    const std::string msg = thrown_message([&] { SnapshotWriter second(path, 3, 1.4, "", true); });
+    BOOST_TEST(contains(msg, path), msg);
+    BOOST_TEST(contains(msg, "another run"), msg);
+    w.write_snapshot(new_snap.data());
+    BOOST_TEST(read_output(path).case_text == "new");  // in place at its first snapshot
+    BOOST_TEST(!fs::exists(path + ".tmp"));
+  }
+  BOOST_TEST(!fs::exists(path + ".lock"));  // released with the writer
+  const OutputFile out = read_output(path);
+  BOOST_TEST_REQUIRE(out.snapshots.size() == 1u);
+  check_snapshot(out.snapshots[0], new_snap);
+  check_xdmf(path, 3, {new_snap});
+
+  // A writer destroyed by an exception before its first snapshot leaves no trace.
+  const std::string new_h5 = read_text(path), new_xmf = read_text(xdmf_path_for(path));
+  BOOST_CHECK_THROW(
+      {
+        SnapshotWriter w(path, 1, 1.4, "", true);
+        throw std::runtime_error("the set-up failed");
+      },
+      std::runtime_error);
+  BOOST_TEST(read_text(path) == new_h5);
+  BOOST_TEST(read_text(xdmf_path_for(path)) == new_xmf);
+  BOOST_TEST(!fs::exists(path + ".tmp"));
+  BOOST_TEST(!fs::exists(path + ".lock"));
+}
+
+// Without overwrite the .xmf counts as much as the .h5; a directory or a device is never an
+// output, even with overwrite, and nothing is removed.
+BOOST_FIXTURE_TEST_CASE(both_paths_are_created_exclusively, NoLeakedHandles) {
+  TempDir dir;
+  const std::string path = dir.file("run.h5");
+  std::ofstream(xdmf_path_for(path)) << "mine\n";
+  const std::string msg = thrown_message([&] { SnapshotWriter w(path, 2, 1.4, "", false); });
+  BOOST_TEST(contains(msg, xdmf_path_for(path)), msg);
+  BOOST_TEST(contains(msg, "exists"), msg);
+  BOOST_TEST(read_text(xdmf_path_for(path)) == "mine\n");
+  BOOST_TEST(!fs::exists(path));
+  BOOST_TEST(!fs::exists(path + ".lock"));
+
+  const std::string e = dir.file("e.h5");
+  fs::create_directory(xdmf_path_for(e));
+  for (const bool overwrite : {false, true}) {
+    const std::string m = thrown_message([&] { SnapshotWriter w(e, 2, 1.4, "", overwrite); });
+    BOOST_TEST(contains(m, xdmf_path_for(e) + "': is a directory"), m);
+    BOOST_TEST(fs::is_directory(xdmf_path_for(e)));
+  }
+  if (fs::exists("/dev/null")) {
+    const std::string m = thrown_message([&] { SnapshotWriter w("/dev/null", 2, 1.4, "", true); });
+    BOOST_TEST(contains(m, "not a regular file"), m);
+    BOOST_TEST(fs::is_character_file("/dev/null"));
+  }
+}
+
 BOOST_FIXTURE_TEST_CASE(unwritable_path_throws_with_the_path, NoLeakedHandles) {
   TempDir dir;
   const std::string path = dir.file("no/such/dir/run.h5");

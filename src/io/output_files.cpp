@@ -60,19 +60,19 @@ void check_creatable(const std::string& path, bool overwrite) {
                              : "directory '" + dir + "': " + error_text(e));
   }
   if (!S_ISDIR(st.st_mode)) refuse(path, "'" + dir + "' is not a directory");
-  if (::access(dir.c_str(), W_OK | X_OK) != 0) refuse(path, "directory '" + dir + "' is not writable");
   // A path ending in '/' names a directory even if it does not exist yet.
   if (path.back() == '/') refuse(path, "is a directory");
   struct stat target {};
   const bool exists = ::lstat(path.c_str(), &target) == 0;
-  if (!exists) return;
   // The type of what a symbolic link points to decides (a dangling link is a plain "exists").
-  if (::stat(path.c_str(), &target) == 0) {
+  if (exists && ::stat(path.c_str(), &target) == 0) {
     if (S_ISDIR(target.st_mode)) refuse(path, "is a directory");
     // A device, FIFO or socket is not replaced (it would be: the output is renamed over it).
     if (!S_ISREG(target.st_mode)) refuse(path, "is not a regular file (a device, FIFO or socket)");
   }
-  if (!overwrite) refuse(path, "the file already exists (use -f/--force to replace it)");
+  // The temporary, the lock and the renames all need the directory, not just the file.
+  if (::access(dir.c_str(), W_OK | X_OK) != 0) refuse(path, "directory '" + dir + "' is not writable");
+  if (exists && !overwrite) refuse(path, "the file already exists (use -f/--force to replace it)");
 }
 
 Fd::Fd(Fd&& o) noexcept : fd_(std::exchange(o.fd_, -1)) {}

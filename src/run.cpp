@@ -233,8 +233,8 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
       throw CaseError("--restart " + opt.restart + ": the output must be another file (-o FILE; it writes " +
                       written + ")");
     if (!opt.case_file.empty() && std::filesystem::equivalent(written, opt.case_file, ec))
-      throw CaseError(written + ": is the case file " + opt.case_file + "; the output (" + summary.output +
-                      " and its .xmf) must be another file (-o FILE)");
+      throw CaseError(written + ": is the case file; the output " + summary.output +
+                      " (and its .xmf) must be another file (-o FILE)");
   }
   // The output is opened (both paths checked, the lock taken, the temporary created) before
   // the restart is read and the particles are made, so a path that cannot be written fails
@@ -255,7 +255,6 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
   summary.particles = system.gas_count();
   summary.spacing = sim.initial_conditions().spacing;
   summary.h = system.h();
-
 
   std::ostream* log = opt.verbosity == Verbosity::quiet ? nullptr : opt.log;
   const std::size_t boundary_particles = system.particle_count() - summary.particles + system.halo().size();

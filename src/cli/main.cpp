@@ -1,11 +1,18 @@
 // The `sphark` command: run a case, compare an output with the exact Riemann solution,
-// benchmarks. Subcommands live in their own files (commands.hpp).
+// benchmarks. Subcommands live in their own files (commands.hpp); the checks of their values
+// in options.hpp.
 #include <CLI/CLI.hpp>
 
+#include <iostream>
+#include <new>
+
 #include "commands.hpp"
+#include "options.hpp"
 #include "sphark/run.hpp"
 
-int main(int argc, char** argv) {
+namespace {
+
+int sphark_main(int argc, char** argv) {
   CLI::App app{"sphark " SPHARK_VERSION
                ": Smoothed Particle Hydrodynamics for compressible gas, on SUNDIALS.\n\n"
                "Example:\n"
@@ -13,15 +20,15 @@ int main(int argc, char** argv) {
                "  sphark compare st.h5\n"};
   app.set_version_flag("--version", std::string("sphark ") + SPHARK_VERSION);
   app.require_subcommand(1);
+  // Set before the subcommands are added: they inherit it.
+  app.failure_message(sphark::cli::failure_message);
+  // In this order in --help and in the message for an unknown command.
+  std::vector<sphark::cli::Command> commands = {sphark::cli::add_run(app), sphark::cli::add_compare(app)};
   auto* bench = app.add_subcommand("bench", "Benchmarks that measure and report.");
   bench->require_subcommand(1);
-  const std::vector<sphark::cli::Command> commands = {
-      sphark::cli::add_run(app),
-      sphark::cli::add_compare(app),
-      sphark::cli::add_bench_rhs(*bench),
-      sphark::cli::add_bench_kernels(*bench),
-      sphark::cli::add_bench_accuracy(*bench), sphark::cli::add_bench_stability(*bench),
-  };
+  for (auto* add : {sphark::cli::add_bench_rhs, sphark::cli::add_bench_kernels, sphark::cli::add_bench_accuracy,
+                    sphark::cli::add_bench_stability})
+    commands.push_back(add(*bench));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -31,4 +38,22 @@ int main(int argc, char** argv) {
   for (const auto& c : commands)
     if (const int status = c(); status >= 0) return status;
   return sphark::exit_bad_input;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // The last resort: every expected failure has its own message and status in its command;
+  // anything else (out of memory, a bug) still ends with one line and a documented status,
+  // never with std::terminate's abort.
+  try {
+    return sphark_main(argc, argv);
+  } catch (const std::bad_alloc&) {
+    std::cerr << "sphark: out of memory\n";
+  } catch (const std::exception& e) {
+    std::cerr << "sphark: unexpected error: " << e.what() << "\n";
+  } catch (...) {
+    std::cerr << "sphark: unexpected error\n";
+  }
+  return sphark::cli::exit_unexpected;
 }

@@ -5,6 +5,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "options.hpp"
 #include "sphark/config.hpp"
 #include "sphark/run.hpp"
 
@@ -61,15 +62,17 @@ Command add_run(CLI::App& app) {
                   "--set integrator.method=arkode --set output.times=[0.1,0.3]");
   run->add_option("-o,--output", o->output, "Output HDF5 file (default: output.file of the case, else CASE.h5)");
   run->add_flag("-f,--force", o->force, "Overwrite an existing output file");
-  run->add_option("--threads", o->threads, "Threads of the Rhs (default: OMP_NUM_THREADS or all cores)")
-      ->check(CLI::NonNegativeNumber);
+  run->add_option("--threads", o->threads, "Threads of the Rhs (0, the default: OMP_NUM_THREADS or all cores)")
+      ->check(whole_number(0, max_threads));
   auto* q = run->add_flag("-q,--quiet", o->quiet, "No messages but errors");
   run->add_flag("-v,--verbose", o->verbose, "A line per step")->excludes(q);
   auto* r = run->add_option("--restart", o->restart,
                             "Continue from a snapshot of an earlier output FILE (state, time, step; the physics "
-                            "of CASE must be that of the case stored in FILE; its output.times may extend the run)");
+                            "of CASE must be that of the case stored in FILE; its output.times may extend the run)")
+               ->check(non_empty("file path"));
   run->add_option("--restart-snapshot", o->restart_snapshot,
                   "Snapshot of the --restart file to continue from: 0, 1, ... or -1 (the last, default), -2, ...")
+      ->check(whole_number(-1e9, 1e9))
       ->needs(r);
   return [run, o]() -> int {
     if (!*run) return -1;

@@ -161,13 +161,20 @@ std::vector<AccuracyResult> run_accuracy(const AccuracyOptions& o) {
   const auto tube = analysis::shock_tube_of(probe);
   const std::size_t total = o.counts.size() * settings.size();
   std::size_t done = 0;
+  const auto scene_of_count = [&](std::size_t n, const IntegratorSetting& s) {
+    std::vector<std::string> ov = {"particles.count=" + std::to_string(n)};
+    if (o.end_time) ov.push_back("output.times=[" + fmt(*o.end_time) + "]");
+    ov.insert(ov.end(), s.overrides.begin(), s.overrides.end());
+    return load_scene(o.case_file, ov);
+  };
+  // Every count and setting through the case reader before the first run: a bad one stops the
+  // bench before it has spent minutes on the others.
   for (std::size_t n : o.counts) {
-    auto scene_of = [&](const IntegratorSetting& s) {
-      std::vector<std::string> ov = {"particles.count=" + std::to_string(n)};
-      if (o.end_time) ov.push_back("output.times=[" + fmt(*o.end_time) + "]");
-      ov.insert(ov.end(), s.overrides.begin(), s.overrides.end());
-      return load_scene(o.case_file, ov);
-    };
+    scene_of_count(n, o.reference);
+    for (const auto& s : settings) scene_of_count(n, s);
+  }
+  for (std::size_t n : o.counts) {
+    const auto scene_of = [&](const IntegratorSetting& s) { return scene_of_count(n, s); };
     if (o.progress) *o.progress << "bench accuracy: N = " << n << ": reference " << o.reference.label << " ..." << std::flush;
     const CaseRun ref = run_case(scene_of(o.reference), o.threads);
     if (ref.failed) throw std::runtime_error("the reference run failed: " + ref.error);

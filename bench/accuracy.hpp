@@ -113,6 +113,10 @@ struct StabilityResult {
   std::string note;
 };
 
+// Reads every case file and setting the options name (the case files of the parts chosen, with
+// --survey, --sedov-set, --noh-set applied) and throws the case reader's CaseError for the first
+// bad one: so a bad value stops the bench before it runs, not after the parts before it.
+void check_stability_options(const StabilityOptions& options);
 std::vector<StabilityResult> run_stability(const StabilityOptions& options);
 std::string stability_csv(const std::vector<StabilityResult>& rs);
 std::string stability_json(const std::vector<StabilityResult>& rs);

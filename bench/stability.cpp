@@ -19,6 +19,7 @@
 //   long     (e) a periodic sound wave (cases/sound_wave_1d.toml) for `long_steps` steps: the
 //            relative drift of the total energy Σ m (½u² + E) (exactly conserved by the Rhs in
 //            continuous time, viscosity included, so the drift is the time-stepping's).
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
@@ -134,6 +135,33 @@ std::vector<double> radial_density(const CaseRun& r, const std::array<double, 2>
 }
 
 }  // namespace
+
+void check_stability_options(const StabilityOptions& o) {
+  const auto path = [&](const char* f) { return (std::filesystem::path(o.cases_dir) / f).string(); };
+  const auto want = [&](const char* part) { return std::find(o.parts.begin(), o.parts.end(), part) != o.parts.end(); };
+  struct Part {
+    const char* name;
+    const char* case_file;
+    const std::vector<std::string>* overrides;  // the part's own, if any
+  };
+  const std::vector<std::string> none;
+  const Part parts[] = {{"courant", "shock_tube_1d.toml", &none},
+                        {"strong", "strong_shock_1d.toml", &none},
+                        {"sedov", "sedov_2d.toml", &o.sedov_overrides},
+                        {"noh", "noh_2d.toml", &o.noh_overrides},
+                        {"long", "sound_wave_1d.toml", &none}};
+  for (const auto& p : parts) {
+    if (!want(p.name)) continue;
+    load_scene(path(p.case_file), *p.overrides);
+    if (std::string(p.name) == "courant") continue;  // the sweep uses --methods, not --survey
+    for (const auto& spec : o.survey) {
+      auto overrides = *p.overrides;
+      const auto setting = parse_setting(spec).overrides;
+      overrides.insert(overrides.end(), setting.begin(), setting.end());
+      load_scene(path(p.case_file), overrides);
+    }
+  }
+}
 
 std::vector<StabilityResult> run_stability(const StabilityOptions& o) {
   std::vector<StabilityResult> out;

@@ -1,11 +1,12 @@
 // sphark bench rhs ...
 #include <algorithm>
-#include <fstream>
 #include <iostream>
 
 #include "commands.hpp"
+#include "options.hpp"
 #include "bench/kernels.hpp"
 #include "bench/rhs.hpp"
+#include "sphark/run.hpp"
 
 namespace sphark::cli {
 namespace {
@@ -42,7 +43,7 @@ std::vector<sb::RhsCase> feature_cases(const sb::RhsCase& base) {
 
 int bench_rhs_command(const std::vector<int>& dims, const std::vector<double>& counts, std::vector<int> threads,
                       const std::vector<KernelKind>& kernels, double h_factor, bool features, bool large, int repeats,
-                      const std::string& csv, const std::string& json) {
+                      const OutputFiles& files) {
   std::vector<sb::RhsResult> results;
   std::cout << sb::csv_header() << "\n";
   if (threads.empty()) threads = {1, 2};
@@ -69,13 +70,9 @@ int bench_rhs_command(const std::vector<int>& dims, const std::vector<double>& c
         }
       }
   }
-  if (!csv.empty()) {
-    std::ofstream f(csv);
-    f << sb::csv_header() << "\n";
-    for (const auto& r : results) f << sb::csv_row(r) << "\n";
-  }
-  if (!json.empty()) std::ofstream(json) << sb::json(results);
-  return 0;
+  std::string csv = sb::csv_header() + "\n";
+  for (const auto& r : results) csv += sb::csv_row(r) + "\n";
+  return files.write(csv, sb::json(results)) ? 0 : ::sphark::exit_io_error;
 }
 
 }  // namespace
@@ -88,7 +85,7 @@ Command add_bench_rhs(CLI::App& bench) {
     double h_factor = 1.3;
     bool features = false, large = false;
     int repeats = 0;
-    std::string csv, json;
+    OutputFiles files;
   };
   auto o = std::make_shared<Options>();
   auto* brhs = bench.add_subcommand(
@@ -96,33 +93,33 @@ Command add_bench_rhs(CLI::App& bench) {
       "Time the Rhs alone on perturbed lattices (median of repeated calls after warm-up): ns per particle per "
       "evaluation, ordered pair interactions per second (total and per core), the neighbour-build / pair-loop "
       "split, mean neighbours, peak memory per particle.");
-  brhs->add_option("--dims", o->dims, "Dimensions (default 1 2 3)");
-  brhs->add_option("--counts", o->counts, "Particle counts (default 1e3 1e4 1e5 1e6)");
-  brhs->add_option("--threads", o->threads, "Thread counts (default 1 2)");
-  std::string kernel_list;
-  for (const auto& k : kernel_kinds) kernel_list += (kernel_list.empty() ? "" : ", ") + std::string(k.name);
-  brhs->add_option("--kernels", o->kernels, "Kernels (default cubic_spline; any of " + kernel_list + ")");
-  brhs->add_option("--h-factor", o->h_factor, "h / lattice spacing (default 1.3)");
+  brhs->add_option("--dims", o->dims, "Dimensions (default 1 2 3)")->check(one_of({"1", "2", "3"}));
+  brhs->add_option("--counts", o->counts, "Particle counts (default 1e3 1e4 1e5 1e6)")
+      ->check(whole_number(1, max_particle_count));
+  brhs->add_option("--threads", o->threads, "Thread counts (default 1 2)")->check(whole_number(1, max_threads));
+  std::vector<std::string> kernel_names;
+  for (const auto& k : kernel_kinds) kernel_names.emplace_back(k.name);
+  brhs->add_option("--kernels", o->kernels, "Kernels (default cubic_spline)")->check(one_of(kernel_names));
+  // Below 0.5 the cell list would hold many empty cells per particle; above 10 a 3D particle has
+  // tens of thousands of neighbours.
+  brhs->add_option("--h-factor", o->h_factor, "h / lattice spacing (default 1.3)")->check(real_number(0.5, 10, false));
   brhs->add_flag("--features", o->features,
                  "Run each case as lean (viscosity, periodic seam, external force off), with each feature alone, "
                  "and with all; report the time relative to lean");
   brhs->add_flag("--large", o->large, "Also run 2D with 1e7 particles (about 4 GB)");
-  brhs->add_option("--repeats", o->repeats, "Timed evaluations per case (default: about 1 s worth, at least 5)");
-  brhs->add_option("--csv", o->csv, "Write the results as CSV");
-  brhs->add_option("--json", o->json, "Write the results as JSON");
+  brhs->add_option("--repeats", o->repeats, "Timed evaluations per case (default: about 1 s worth, at least 5)")
+      ->check(whole_number(1, 1e5));
+  add_output_files(*brhs, o->files);
   return [brhs, o]() -> int {
     if (!*brhs) return -1;
+    if (const int status = o->files.check()) return status;
     std::vector<KernelKind> kernels;
-    for (const auto& name : o->kernels) {
-      const auto it = std::find_if(kernel_kinds.begin(), kernel_kinds.end(), [&](const KernelInfo& k) { return k.name == name; });
-      if (it == kernel_kinds.end()) {
-        std::cerr << "sphark bench rhs: --kernels " << name << ": unknown kernel\n";
-        return 2;
-      }
-      kernels.push_back(it->kind);
-    }
+    for (const auto& name : o->kernels)  // checked by one_of()
+      kernels.push_back(std::find_if(kernel_kinds.begin(), kernel_kinds.end(), [&](const KernelInfo& k) {
+                          return k.name == name;
+                        })->kind);
     return bench_rhs_command(o->dims, o->counts, o->threads, kernels, o->h_factor, o->features, o->large, o->repeats,
-                             o->csv, o->json);
+                             o->files);
   };
 }
 
@@ -134,7 +131,7 @@ Command add_bench_kernels(CLI::App& bench) {
       "support, and the h/dx that gives each kernel the sigma of the cubic spline at --reference h/dx, with the "
       "neighbours of a square lattice at that h (CSV on stdout).");
   cmd->add_option("--reference", *reference, "h/dx of the cubic spline whose sigma the others match (default 1.3)")
-      ->check(CLI::PositiveNumber);
+      ->check(real_number(0.5, 10, false));  // as bench rhs --h-factor
   return [cmd, reference]() -> int {
     if (!*cmd) return -1;
     std::cout << sb::kernel_properties_csv(sb::kernel_properties(*reference));

@@ -16,7 +16,7 @@ foreach(t bad_inputs overwrite unwritable_output sigkill restart_rk2 restart_ark
 endforeach()
 
 # Every command-line value of every subcommand (issue 15, tests/cli/cli_args_tests.py).
-foreach(t bad_args accepted_args)
+foreach(t bad_args accepted_args out_of_memory)
   add_test(NAME cli_args_${t} COMMAND ${SPHARK_PYTHON} ${PROJECT_SOURCE_DIR}/tests/cli/cli_args_tests.py
                                       $<TARGET_FILE:sphark_cli> ${PROJECT_SOURCE_DIR} ${t})
   set_tests_properties(cli_args_${t} PROPERTIES LABELS "cli" TIMEOUT 300)

@@ -8,6 +8,7 @@ Tests:
   bad_args       the table below: exit status, strings the message must hold, one short line,
                  nothing created or changed in the working directory (and an existing --csv
                  file keeps its bytes and mtime).
+  out_of_memory  an exception no check anticipates ends with one line and exit 4, not an abort.
   accepted_args  the values a user does give still work, with the benches' output unchanged in
                  form: 1e3 as a count, --csv/--json written, an existing one refused without -f
                  and replaced with it, run --threads 0, compare --window.
@@ -260,6 +261,23 @@ def test_accepted_args(tmp):
         fail("bench stability --parts long --csv: exit %s: %s" % (code, err))
     print("accepted: bench rhs --counts 1e3 (CSV, JSON, refused then replaced with -f), bench kernels, "
           "run --threads 0, compare --window, bench stability --csv")
+
+
+def test_out_of_memory(tmp):
+    """An exception no check anticipates (here std::bad_alloc: 1e7 particles, a valid count,
+    under a 400 MB address-space limit) ends with the documented last resort: one line, exit 4,
+    not std::terminate's abort (exit 134 / SIGABRT)."""
+    import resource
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (400 << 20, 400 << 20))
+
+    p = subprocess.run([SPHARK, "bench", "rhs", "--dims", "1", "--counts", "1e7", "--threads", "1", "--repeats", "1"],
+                       cwd=tmp, capture_output=True, text=True, timeout=120, preexec_fn=limit)
+    msg = p.stderr.strip()
+    if p.returncode != 4 or msg != "sphark: out of memory":
+        fail("bench rhs beyond the memory limit: exit %d (expected 4), stderr %r" % (p.returncode, msg))
+    print("out of memory: exit %d, %r" % (p.returncode, msg))
 
 
 if __name__ == "__main__":

@@ -50,7 +50,7 @@ int compare_command(const std::string& file, const std::vector<double>& window) 
       const auto e = ::sphark::analysis::l1_errors(tube.solution, tube.x0, snap.time, x, snap.density, snap.pressure, u,
                                                  wmin, wmax);
       if (e.count == 0) {
-        std::cerr << "sphark compare: window " << readable(wmin) << " " << readable(wmax) << ": no particle of snapshot "
+        std::cerr << "sphark compare: " << (window.empty() ? "the default window " : "--window ") << readable(wmin) << " " << readable(wmax) << ": no particle of snapshot "
                   << s << " (t = " << readable(snap.time) << ") lies in it\n";
         return ::sphark::exit_bad_input;
       }

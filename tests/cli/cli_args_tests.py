@@ -183,6 +183,8 @@ BAD = [
      ["sphark compare: --window", "0.5 -0.5", "XMIN must be below XMAX"]),
     ("compare --window nan", ["compare", "st.h5", "--window", "nan", "0.5"], 2, ["--window", "'nan'", "finite"]),
     ("compare --window outside", ["compare", "st.h5", "--window", "5", "6"], 2, ["--window", "5 6", "outside", "[-1, 1]"]),
+    ("compare --window holding no particle", ["compare", "st.h5", "--window", "0.0001", "0.0002"], 2,
+     ["--window", "0.0001 0.0002", "no particle"]),
     ("compare --window one value", ["compare", "st.h5", "--window", "0.1"], 2, ["--window"]),
     ("compare missing file", ["compare", "missing.h5"], 2, ["missing.h5"]),
     ("compare a directory", ["compare", "adir"], 2, ["adir"]),

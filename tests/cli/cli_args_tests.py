@@ -54,7 +54,7 @@ def fail(msg):
     FAILURES.append(msg)
 
 
-def sphark(args, cwd, timeout=120):
+def sphark(args, cwd, timeout=60):
     try:
         p = subprocess.run([SPHARK] + args, cwd=cwd, capture_output=True, text=True, timeout=timeout)
     except subprocess.TimeoutExpired:

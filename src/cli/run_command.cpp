@@ -74,6 +74,8 @@ Command add_run(CLI::App& app) {
                   "Snapshot of the --restart file to continue from: 0, 1, ... or -1 (the last, default), -2, ...")
       ->check(whole_number(-1e9, 1e9))
       ->needs(r);
+  // -o "" (an unset shell variable) would otherwise quietly mean the default output file.
+  run->get_option("--output")->check(non_empty("file path"));
   return [run, o]() -> int {
     if (!*run) return -1;
     return run_command(o->case_path, o->sets, o->output, o->force, o->threads, o->quiet, o->verbose, o->restart,

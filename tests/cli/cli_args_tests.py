@@ -106,6 +106,7 @@ BAD = [
     ("run --threads 2.5", RUN + ["--threads", "2.5"], 2, ["--threads", "'2.5'", "whole number"]),
     ("run --threads empty", RUN + ["--threads", ""], 2, ["--threads", "0 to 1024"]),
     ("run --threads twice", RUN + ["--threads", "1", "--threads", "2"], 2, ["--threads"]),
+    ("run -o empty", with_option(RUN, "-o", ""), 2, ["--output", "empty"]),
     ("run --restart empty", RUN + ["--restart", ""], 2, ["--restart", "empty"]),
     ("run --restart-snapshot 1.5", RUN + ["--restart", "st.h5", "--restart-snapshot", "1.5"], 2,
      ["--restart-snapshot", "'1.5'", "whole number"]),

@@ -134,6 +134,10 @@ std::string failure_message(const CLI::App* app, const CLI::Error& e) {
   std::string what = e.what();
   for (char& c : what)
     if (c == '\n') c = ' ';
+  // CLI11's words for an option of one value given twice ("--csv a --csv b").
+  const std::string twice = "At Most 1 required but received ";
+  if (const auto at_most = what.find(twice); at_most != std::string::npos)
+    what = what.substr(0, at_most) + "given " + what.substr(at_most + twice.size()) + " times; it takes one value";
   return name + ": " + what + " (" + name + " --help)\n";
 }
 

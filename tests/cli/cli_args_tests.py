@@ -105,7 +105,7 @@ BAD = [
     ("run --threads huge integer", RUN + ["--threads", "99999999999999999999"], 2, ["--threads", "0 to 1024"]),
     ("run --threads 2.5", RUN + ["--threads", "2.5"], 2, ["--threads", "'2.5'", "whole number"]),
     ("run --threads empty", RUN + ["--threads", ""], 2, ["--threads", "0 to 1024"]),
-    ("run --threads twice", RUN + ["--threads", "1", "--threads", "2"], 2, ["--threads"]),
+    ("run --threads twice", RUN + ["--threads", "1", "--threads", "2"], 2, ["--threads", "given 2 times", "one value"]),
     ("run -o empty", with_option(RUN, "-o", ""), 2, ["--output", "empty"]),
     ("run --restart empty", RUN + ["--restart", ""], 2, ["--restart", "empty"]),
     ("run --restart-snapshot 1.5", RUN + ["--restart", "st.h5", "--restart-snapshot", "1.5"], 2,
@@ -142,7 +142,7 @@ BAD = [
     ("rhs --json in a missing directory", RHS + ["--json", "no_such_dir/x.json"], 3,
      ["--json", "no_such_dir/x.json", "No such file or directory"]),
     ("rhs --csv and --json one file", RHS + ["--csv", "r.out", "--json", "r.out"], 2, ["--json", "r.out", "--csv"]),
-    ("rhs --csv twice", RHS + ["--csv", "a.csv", "--csv", "b.csv"], 2, ["--csv"]),
+    ("rhs --csv twice", RHS + ["--csv", "a.csv", "--csv", "b.csv"], 2, ["--csv", "given 2 times", "one value"]),
     # --- bench kernels
     ("kernels --reference 0", ["bench", "kernels", "--reference", "0"], 2, ["--reference", "'0'", "0.5 to 10"]),
     ("kernels --reference nan", ["bench", "kernels", "--reference", "nan"], 2, ["--reference", "'nan'", "0.5 to 10"]),

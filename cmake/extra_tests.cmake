@@ -25,6 +25,13 @@ foreach(t full_disk replace_keeps_old_until_first_snapshot concurrent_runs exclu
   set_tests_properties(cli_output_${t} PROPERTIES LABELS "cli" TIMEOUT 300)
 endforeach()
 
+# Every command-line value of every subcommand (issue 15, tests/cli/cli_args_tests.py).
+foreach(t bad_args accepted_args out_of_memory)
+  add_test(NAME cli_args_${t} COMMAND ${SPHARK_PYTHON} ${PROJECT_SOURCE_DIR}/tests/cli/cli_args_tests.py
+                                      $<TARGET_FILE:sphark_cli> ${PROJECT_SOURCE_DIR} ${t})
+  set_tests_properties(cli_args_${t} PROPERTIES LABELS "cli" TIMEOUT 300)
+endforeach()
+
 add_test(NAME install_consumers
          COMMAND ${PROJECT_SOURCE_DIR}/tests/install/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
                  ${SPHARK_PYTHON})

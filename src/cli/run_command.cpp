@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "commands.hpp"
+#include "options.hpp"
 #include "sphark/config.hpp"
 #include "sphark/run.hpp"
 
@@ -13,17 +14,12 @@ namespace sphark::cli {
 namespace {
 
 int run_command(const std::string& case_path, const std::vector<std::string>& sets, const std::string& output,
-                bool output_given, bool force, int threads, bool quiet, bool verbose, const std::string& restart,
+                bool force, int threads, bool quiet, bool verbose, const std::string& restart,
                 long restart_snapshot) {
   std::error_code ec;
   if (std::filesystem::is_directory(case_path, ec)) {
     std::cerr << "sphark: " << case_path << ": is a directory, not a case file\n";
     return ::sphark::exit_bad_input;
-  }
-  // An empty -o would otherwise mean "the default name": a file the user did not ask for.
-  if (output_given && output.empty()) {
-    std::cerr << "sphark: -o/--output: empty output path (give a file name, or leave -o out for the default)\n";
-    return ::sphark::exit_io_error;
   }
   ::sphark::Scene scene;
   try {
@@ -71,22 +67,25 @@ Command add_run(CLI::App& app) {
   run->add_option("--set", o->sets,
                   "Override a case key with a TOML value, e.g. --set particles.count=200 "
                   "--set integrator.method=arkode --set output.times=[0.1,0.3]");
-  auto* output = run->add_option("-o,--output", o->output,
-                                 "Output HDF5 file (default: output.file of the case, else CASE.h5)");
+  run->add_option("-o,--output", o->output, "Output HDF5 file (default: output.file of the case, else CASE.h5)");
   run->add_flag("-f,--force", o->force, "Overwrite an existing output file");
-  run->add_option("--threads", o->threads, "Threads of the Rhs (default: OMP_NUM_THREADS or all cores)")
-      ->check(CLI::NonNegativeNumber);
+  run->add_option("--threads", o->threads, "Threads of the Rhs (0, the default: OMP_NUM_THREADS or all cores)")
+      ->check(whole_number(0, max_threads));
   auto* q = run->add_flag("-q,--quiet", o->quiet, "No messages but errors");
   run->add_flag("-v,--verbose", o->verbose, "A line per step")->excludes(q);
   auto* r = run->add_option("--restart", o->restart,
                             "Continue from a snapshot of an earlier output FILE (state, time, step; the physics "
-                            "of CASE must be that of the case stored in FILE; its output.times may extend the run)");
+                            "of CASE must be that of the case stored in FILE; its output.times may extend the run)")
+               ->check(non_empty("file path"));
   run->add_option("--restart-snapshot", o->restart_snapshot,
                   "Snapshot of the --restart file to continue from: 0, 1, ... or -1 (the last, default), -2, ...")
+      ->check(whole_number(-1e9, 1e9))
       ->needs(r);
-  return [run, o, output]() -> int {
+  // -o "" (an unset shell variable) would otherwise quietly mean the default output file.
+  run->get_option("--output")->check(non_empty("file path"));
+  return [run, o]() -> int {
     if (!*run) return -1;
-    return run_command(o->case_path, o->sets, o->output, output->count() > 0, o->force, o->threads, o->quiet,
+    return run_command(o->case_path, o->sets, o->output, o->force, o->threads, o->quiet,
                        o->verbose, o->restart, o->restart_snapshot);
   };
 }

@@ -345,10 +345,11 @@ def test_path_messages(tmp):
         one_line("-o a directory", err)
     print("-o a directory: exit 3: %s" % err.strip())
     code, _, err = run([CASE, "-q", "-o", ""] + SMALL, tmp)
-    if code != 3 or "empty output path" not in err:
-        fail("-o '': exit %d (expected 3, 'empty output path'): %s" % (code, err))
+    # A bad command-line value (exit 2, src/cli/options.cpp), not the default name.
+    if code != 2 or "--output" not in err or "empty" not in err:
+        fail("-o '': exit %d (expected 2, '--output: empty'): %s" % (code, err))
     one_line("-o ''", err)
-    print("-o '': exit 3: %s" % err.strip())
+    print("-o '': exit 2: %s" % err.strip())
     if tree(tmp) != before:
         fail("files created: %s -> %s" % (before, tree(tmp)))
 

@@ -7,7 +7,9 @@
 //                  (after them: the law of its own particles, its forces on the gas);
 //   between steps  the fate of gas particles beyond its plane and of its own particles
 //                  (inflow, outflow, re-entry);
-//   always         whether the neighbour search wraps across its axis (the registry's `wraps`).
+//   always         whether the neighbour search wraps across its axis (the registry's `wraps`);
+//   restart        save / restore: what the side keeps beyond the system's particle set (the
+//                  particles it owns, the Morris wall block and the next id are the system's).
 // Geometry: side 0 is at domain_min[axis], side 1 at domain_max[axis]; outward() is −1 or +1
 // along the axis. Any axis of the scene.
 #pragma once
@@ -17,6 +19,8 @@
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <string>
+#include <utility>
 #include <vector>
 
 #include "sphark/hydro/system.hpp"
@@ -57,6 +61,9 @@ struct Evaluation {
   std::vector<std::size_t>& touched;     // apply: gas particles given a force (their (23) is redone)
 };
 
+// Named values of one boundary side (save / restore).
+using SavedValues = std::vector<std::pair<std::string, double>>;
+
 class Boundary {
  public:
   Boundary(std::shared_ptr<const Scene> scene, int axis, int side);
@@ -93,6 +100,16 @@ class Boundary {
   // What replaces p in the next particle set (appended to out: nothing if removed).
   virtual void act_on_gas(ParticleRecord p, std::vector<ParticleRecord>& out, std::int64_t&) { out.push_back(p); }
   virtual void act_on_own(ParticleRecord p, std::vector<ParticleRecord>& out, std::int64_t&) { out.push_back(p); }
+
+  // Restart: what this side keeps between steps, as named values written with each snapshot
+  // (docs/output.md "The boundary group"). The kinds of today keep nothing that changes: their
+  // particles are the system's, so they save the parameters their particles were made and act
+  // with — a restart whose case changed them ([boundary.*] keys) would silently be another run.
+  virtual void save(SavedValues&) const {}
+  // Continues from `saved` (what save wrote). The default, for kinds whose saved values do not
+  // change, requires them to be the ones this side has: std::invalid_argument naming the value,
+  // the file's and the case's, otherwise. A kind with state that changes overrides it.
+  virtual void restore(const SavedValues& saved);
 
  protected:
   std::shared_ptr<const Scene> scene_;

@@ -14,6 +14,7 @@
 //            search wraps across the axis with (26) (the registry's `wraps`).
 // New particles get new ids; ids are never reused.
 #include <cmath>
+#include <string>
 
 #include "boundary.hpp"
 
@@ -28,6 +29,14 @@ void freeze(Evaluation& ev) {
     for (int d = 0; d < D; ++d) ev.dydt.u(i, d) = 0.0;
     ev.dydt.rho(i) = ev.dydt.e(i) = 0.0;
   }
+}
+
+// A prescribed gas state as saved values: PREFIXdensity, PREFIXpressure, PREFIXvelocity_x ….
+void save_state(SavedValues& out, const GasState& g, int D, const std::string& prefix = "") {
+  out.emplace_back(prefix + "density", g.density);
+  out.emplace_back(prefix + "pressure", g.pressure);
+  static const char* const names[3] = {"velocity_x", "velocity_y", "velocity_z"};
+  for (int d = 0; d < D; ++d) out.emplace_back(prefix + names[d], g.velocity[d]);
 }
 
 bool inside(const Scene& s, int a, const double* x) { return !(x[a] < s.domain_min[a]) && !(x[a] > s.domain_max[a]); }
@@ -48,6 +57,13 @@ class Inflow final : public Boundary {
                 scene_->inflow.density, scene_->inflow, ParticleKind::inflow, false, s.next_id, s.self);
   }
   void apply(Evaluation& ev) override { freeze(ev); }
+  // The zone lattice new inflow particles continue and the [boundary.inflow] state its
+  // particles carry (the phase of the inflow is in their positions, saved by the system).
+  void save(SavedValues& out) const override {
+    out.emplace_back("zone_spacing", dxn_);
+    out.emplace_back("zone_layers", layers_);
+    save_state(out, scene_->inflow, scene_->dimension, "inflow_");
+  }
 
   bool changes_particle_set() const override { return true; }
   bool acts_on_gas(const double* x) const override { return beyond(x); }  // back-flow through the inlet
@@ -91,6 +107,11 @@ class Outflow final : public Boundary {
                 adj.state.density, adj.state, ParticleKind::buffer, false, s.next_id, s.self);
   }
   void apply(Evaluation& ev) override { freeze(ev); }
+  // [boundary.outflow] buffer and the outer edge of the zone (its particles are the system's).
+  void save(SavedValues& out) const override {
+    out.emplace_back("buffer", buffer_ ? 1.0 : 0.0);
+    out.emplace_back("zone_edge", far_);
+  }
 
   bool changes_particle_set() const override { return true; }
   bool acts_on_gas(const double* x) const override { return beyond(x); }
@@ -118,6 +139,11 @@ class Reentry final : public Boundary {
   BoundaryKind kind() const override { return BoundaryKind::reentry; }
   void create_particles(BoundarySetup& s) override { eos_ = s.params.eos; }
 
+  // The state a re-entering particle gets: the initial one of each region.
+  void save(SavedValues& out) const override {
+    for (std::size_t r = 0; r < scene_->regions.size(); ++r)
+      save_state(out, scene_->regions[r].state, scene_->dimension, "region" + std::to_string(r) + "_");
+  }
   bool changes_particle_set() const override { return true; }
   bool acts_on_gas(const double* x) const override { return beyond(x); }
   // SPEC §2.4: a new particle at the opposite side with the initial parameters.

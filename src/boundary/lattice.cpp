@@ -1,6 +1,8 @@
 // Geometry shared by the boundary kinds: the regions next to a side, lattice layers, zones.
 #include <algorithm>
 #include <cmath>
+#include <sstream>
+#include <stdexcept>
 
 #include "boundary.hpp"
 
@@ -9,6 +11,24 @@ namespace sphark::boundary {
 Boundary::Boundary(std::shared_ptr<const Scene> scene, int axis, int side)
     : scene_(std::move(scene)), axis_(axis), side_(side) {
   plane_ = side == 0 ? scene_->domain_min[axis] : scene_->domain_max[axis];
+}
+
+void Boundary::restore(const SavedValues& saved) {
+  SavedValues mine;
+  save(mine);
+  const auto text = [](double v) {
+    std::ostringstream o;
+    o.precision(10);
+    o << v;
+    return o.str();
+  };
+  for (const auto& [name, value] : mine) {
+    const auto it = std::find_if(saved.begin(), saved.end(), [&](const auto& s) { return s.first == name; });
+    if (it == saved.end()) throw std::invalid_argument(name + " is missing (the case has " + text(value) + ")");
+    // Bitwise: the values are parameters the particles were made with, not results.
+    if (it->second != value)
+      throw std::invalid_argument(name + " = " + text(it->second) + " in the file, " + text(value) + " in the case");
+  }
 }
 
 const Region& region_at(const Scene& scene, const std::array<double, 3>& x) {

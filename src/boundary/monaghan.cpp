@@ -89,6 +89,12 @@ class MonaghanWall final : public Boundary {
     }
   }
 
+  // The repulsion (25) and the wall lattice: [boundary.monaghan] D and r0 as resolved.
+  void save(SavedValues& out) const override {
+    out.emplace_back("D", depth_);
+    out.emplace_back("r0", r0_);
+  }
+
  private:
   int tangential() const { return scene_->dimension == 1 ? -1 : (axis_ == 0 ? 1 : 0); }
 

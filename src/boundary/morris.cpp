@@ -57,6 +57,13 @@ class MorrisWall final : public Boundary {
     }
   }
 
+  // [boundary.morris] mirror and the number of wall particles (their ρ and E are the state's
+  // wall block, saved by the system).
+  void save(SavedValues& out) const override {
+    out.emplace_back("mirror", mirror_ ? 1.0 : 0.0);
+    out.emplace_back("particles", static_cast<double>(walls_.size()));
+  }
+
   // The velocities and masses the sums see (mirror = true; else u = 0 and the set-up mass).
   void prepare(Evaluation& ev) override {
     if (!mirror_) return;

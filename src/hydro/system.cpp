@@ -11,6 +11,7 @@
 #include <string>
 
 #include "../boundary/boundary.hpp"
+#include "sphark/boundary/registry.hpp"
 #include "pair_loop.hpp"
 
 namespace sphark {
@@ -278,6 +279,69 @@ std::optional<std::vector<double>> SphSystem::update_particle_set(double, std::s
   std::copy(walls_rho.begin(), walls_rho.end(), w.wall_densities().begin());
   std::copy(walls_e.begin(), walls_e.end(), w.wall_energies().begin());
   return out;
+}
+
+// "x_min (inflow)": boundary b's side and kind, for messages.
+std::string SphSystem::side_name(std::size_t b) const {
+  const auto& k = *boundaries_[b];
+  return std::string(1, "xyz"[k.axis()]) + (k.side() == 0 ? "_min" : "_max") + " (" +
+         std::string(boundary_info(k.kind()).name) + ")";
+}
+
+ParticleSet SphSystem::particle_set() const {
+  ParticleSet s;
+  s.constants = particles_;
+  s.kinds = kinds_;
+  s.owners = owners_;
+  s.next_id = next_id_;
+  for (const auto& b : boundaries_) {
+    ParticleSet::Side side{b->kind(), b->axis(), b->side(), {}};
+    b->save(side.saved);
+    s.sides.push_back(std::move(side));
+  }
+  return s;
+}
+
+void SphSystem::restore_particle_set(const ParticleSet& s) {
+  const std::size_t n = s.constants.mass.size();
+  if (s.constants.id.size() != n || s.kinds.size() != n || s.owners.size() != n)
+    throw std::invalid_argument("the particle set's masses, ids, kinds and owners differ in length");
+  if (s.sides.size() != boundaries_.size())
+    throw std::invalid_argument(std::to_string(s.sides.size()) + " boundary sides saved, the case has " +
+                                std::to_string(boundaries_.size()));
+  // What each boundary's own particles are (those of the set-up; a kind that owns none has
+  // no entry): a saved particle must belong to a boundary with particles of its kind.
+  std::vector<ParticleKind> owns(boundaries_.size(), ParticleKind::gas);
+  for (std::size_t i = 0; i < owners_.size(); ++i)
+    if (owners_[i] >= 0) owns[static_cast<std::size_t>(owners_[i])] = kinds_[i];
+  for (std::size_t b = 0; b < boundaries_.size(); ++b) {
+    const auto& side = s.sides[b];
+    if (side.kind != boundaries_[b]->kind() || side.axis != boundaries_[b]->axis() || side.side != boundaries_[b]->side())
+      throw std::invalid_argument("boundary " + side_name(b) + " of the file is not the case's");
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    const int o = s.owners[i];
+    const bool gas = s.kinds[i] == ParticleKind::gas;
+    if (gas ? o != -1 : (o < 0 || o >= static_cast<int>(owns.size()) || owns[static_cast<std::size_t>(o)] != s.kinds[i]))
+      throw std::invalid_argument("particle id " + std::to_string(s.constants.id[i]) +
+                                  ": its kind and owner are not those of a particle of the case's boundaries");
+  }
+  for (std::size_t b = 0; b < boundaries_.size(); ++b) {
+    try {
+      boundaries_[b]->restore(s.sides[b].saved);
+    } catch (const std::invalid_argument& e) {
+      throw std::invalid_argument("boundary " + side_name(b) + ": " + e.what());
+    }
+  }
+  std::vector<boundary::ParticleRecord> ps(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    ps[i].m = s.constants.mass[i];
+    ps[i].id = s.constants.id[i];
+    ps[i].kind = s.kinds[i];
+    ps[i].owner = s.owners[i];
+  }
+  rebuild(ps);
+  next_id_ = s.next_id;
 }
 
 void SphSystem::rebuild(const std::vector<boundary::ParticleRecord>& ps) {

@@ -25,6 +25,7 @@
 #include <span>
 #include <string>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 #include "sphark/eos.hpp"
@@ -99,6 +100,23 @@ class Boundary;
 struct ParticleRecord;
 }  // namespace boundary
 
+// The particle set of a system with boundaries beyond the fields of the state — what a restart
+// needs to continue it (docs/restart-and-failures.md): every state particle's mass, id, kind
+// and owning boundary (index in the system's boundary list, or −1), in state order; the id the
+// next new particle gets; and per boundary, its kind, axis, side and what its save hook wrote.
+struct ParticleSet {
+  struct Side {
+    BoundaryKind kind;
+    int axis = 0, side = 0;
+    std::vector<std::pair<std::string, double>> saved;
+  };
+  ParticleConstants constants;
+  std::vector<ParticleKind> kinds;
+  std::vector<int> owners;
+  std::int64_t next_id = 0;
+  std::vector<Side> sides;
+};
+
 class SphSystem final : public OdeSystem {
  public:
   // Gas only: no boundary particles, no boundary actions.
@@ -141,6 +159,13 @@ class SphSystem final : public OdeSystem {
   bool has_particle_actions() const;
   std::optional<std::vector<double>> update_particle_set(double t, std::span<const double> y);
 
+  // Restart: the particle set (particle_set), and a saved one put back in place of the set-up's
+  // (restore_particle_set: each boundary restores what it saved). std::invalid_argument naming
+  // what does not fit this system (sizes, an owner that is not a boundary owning particles of
+  // that kind, a boundary's saved value) — the system is then unchanged.
+  ParticleSet particle_set() const;
+  void restore_particle_set(const ParticleSet& set);
+
   // A new particle set (count, masses, ids) for the same physics, for a system without
   // boundaries (tests, a user's own particle management). The scratch is kept.
   void set_particles(ParticleConstants c);
@@ -150,6 +175,7 @@ class SphSystem final : public OdeSystem {
 
  private:
   void rebuild(const std::vector<boundary::ParticleRecord>& ps);
+  std::string side_name(std::size_t b) const;
   void update_limit_mask();
   int check_state(double t, const double* y);
 

@@ -343,22 +343,31 @@ std::vector<T> read_array(const Ctx& ctx, hid_t file, const std::string& path, h
   return values;
 }
 
-// Names of the links in a group, in numeric order of the (all-digit) snapshot names.
-std::vector<std::string> snapshot_names(const Ctx& ctx, hid_t group) {
+// Names of the links in group `where`, in HDF5's name order.
+std::vector<std::string> link_names(const Ctx& ctx, hid_t group, const std::string& where) {
   H5G_info_t info{};
-  ctx.check(H5Gget_info(group, &info), "cannot list group '/snapshots'");
+  ctx.check(H5Gget_info(group, &info), "cannot list group '" + where + "'");
   std::vector<std::string> names;
   names.reserve(static_cast<std::size_t>(info.nlinks));
   for (hsize_t i = 0; i < info.nlinks; ++i) {
     const ssize_t len =
         H5Lget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
-    if (len < 0) ctx.fail("cannot list group '/snapshots'");
+    if (len < 0) ctx.fail("cannot list group '" + where + "'");
     std::string name(static_cast<std::size_t>(len) + 1, '\0');
     if (H5Lget_name_by_idx(group, ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size(),
                            H5P_DEFAULT) < 0) {
-      ctx.fail("cannot list group '/snapshots'");
+      ctx.fail("cannot list group '" + where + "'");
     }
     name.resize(static_cast<std::size_t>(len));
+    names.push_back(std::move(name));
+  }
+  return names;
+}
+
+// Names of the links in a group, in numeric order of the (all-digit) snapshot names.
+std::vector<std::string> snapshot_names(const Ctx& ctx, hid_t group) {
+  std::vector<std::string> names;
+  for (std::string& name : link_names(ctx, group, "/snapshots")) {
     const bool digits = !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
       return c >= '0' && c <= '9';
     });
@@ -370,6 +379,69 @@ std::vector<std::string> snapshot_names(const Ctx& ctx, hid_t group) {
     return a.size() != b.size() ? a.size() < b.size() : a < b;
   });
   return names;
+}
+
+// The group `boundary` of a snapshot (BoundarySnapshot), D the file's dimension.
+BoundarySnapshot read_boundary_group(const Ctx& ctx, hid_t f, const std::string& group, hsize_t D) {
+  BoundarySnapshot b;
+  {
+    Handle g = open_group(ctx, f, group);
+    b.next_id = read_numeric_attribute<std::int64_t>(ctx, g.get(), group, "next_id", H5T_NATIVE_INT64, H5T_INTEGER);
+  }
+  std::vector<hsize_t> dims;
+  const auto real = [&](const char* name, std::initializer_list<hsize_t> shape) {
+    return read_array<double>(ctx, f, group + "/" + name, H5T_NATIVE_DOUBLE, H5T_FLOAT, shape);
+  };
+  const auto int64 = [&](const char* name, hsize_t k) {
+    return read_array<std::int64_t>(ctx, f, group + "/" + name, H5T_NATIVE_INT64, H5T_INTEGER, {k});
+  };
+  b.id = read_array<std::int64_t>(ctx, f, group + "/id", H5T_NATIVE_INT64, H5T_INTEGER, {any_extent}, &dims);
+  const hsize_t m = dims[0];
+  b.index = int64("index", m);
+  b.position = real("position", {m, D});
+  b.velocity = real("velocity", {m, D});
+  b.density = real("density", {m});
+  b.internal_energy = real("internal_energy", {m});
+  b.mass = real("mass", {m});
+  b.kind = read_array<std::int32_t>(ctx, f, group + "/kind", H5T_NATIVE_INT32, H5T_INTEGER, {m});
+  b.owner = read_array<std::int32_t>(ctx, f, group + "/owner", H5T_NATIVE_INT32, H5T_INTEGER, {m});
+  b.wall_id = read_array<std::int64_t>(ctx, f, group + "/wall_id", H5T_NATIVE_INT64, H5T_INTEGER, {any_extent}, &dims);
+  const hsize_t w = dims[0];
+  b.wall_density = real("wall_density", {w});
+  b.wall_internal_energy = real("wall_internal_energy", {w});
+  b.unwrapped_index =
+      read_array<std::int64_t>(ctx, f, group + "/unwrapped_index", H5T_NATIVE_INT64, H5T_INTEGER, {any_extent}, &dims);
+  b.unwrapped_position = real("unwrapped_position", {dims[0], D});
+  const std::string sides = group + "/sides";
+  Handle sg = open_group(ctx, f, sides);
+  for (const std::string& name : link_names(ctx, sg.get(), sides)) {
+    BoundarySnapshot::Side side;
+    side.name = name;
+    const std::string where = sides + "/" + name;
+    Handle g = open_group(ctx, f, where);
+    side.kind = read_string_attribute(ctx, g.get(), where, "kind");
+    side.axis = read_numeric_attribute<int>(ctx, g.get(), where, "axis", H5T_NATIVE_INT, H5T_INTEGER);
+    side.side = read_numeric_attribute<int>(ctx, g.get(), where, "side", H5T_NATIVE_INT, H5T_INTEGER);
+    // Every other attribute is a saved value (a double).
+    std::vector<std::string> attrs;
+    const auto collect = [](hid_t, const char* attr_name, const H5A_info_t*, void* out) -> herr_t {
+      static_cast<std::vector<std::string>*>(out)->emplace_back(attr_name);
+      return 0;
+    };
+    hsize_t at = 0;
+    ctx.check(H5Aiterate2(g.get(), H5_INDEX_NAME, H5_ITER_INC, &at, collect, &attrs),
+              "cannot list the attributes of '" + where + "'");
+    for (const std::string& attr : attrs) {
+      if (attr == "kind" || attr == "axis" || attr == "side") continue;
+      side.values.emplace_back(attr, read_numeric_attribute<double>(ctx, g.get(), where, attr.c_str(),
+                                                                    H5T_NATIVE_DOUBLE, H5T_FLOAT));
+    }
+    b.sides.push_back(std::move(side));
+  }
+  // The system's boundary order: axis, then side.
+  std::sort(b.sides.begin(), b.sides.end(),
+            [](const auto& p, const auto& q) { return 2 * p.axis + p.side < 2 * q.axis + q.side; });
+  return b;
 }
 
 // ---------------------------------------------------------------------------------------
@@ -579,6 +651,7 @@ struct SnapshotWriter::Impl {
     write_dataset(group + "/pressure", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n}, s.pressure.data());
     write_dataset(group + "/mass", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n}, s.mass.data());
     write_dataset(group + "/id", H5T_STD_I64LE, H5T_NATIVE_INT64, {n}, s.id.data());
+    if (s.boundary != nullptr) write_boundary_group(group + "/boundary", *s.boundary);
 
     if (dim == 1) {  // see src/io/xdmf.cpp: 1-D geometry needs explicit y = z = 0
       std::vector<double> xyz(3 * s.n, 0.0);
@@ -587,6 +660,51 @@ struct SnapshotWriter::Impl {
                     H5T_NATIVE_DOUBLE, {n, 3}, xyz.data());
     }
     ensure_connectivity(s.n);
+  }
+
+  // The group `boundary` of a snapshot (BoundarySnapshot); inside the snapshot's group, so it
+  // goes (and is unlinked on failure) with it.
+  void write_boundary_group(const std::string& group, const BoundarySnapshot& b) const {
+    create_group(group);
+    {
+      Handle g(ctx, H5Gopen2(f(), group.c_str(), H5P_DEFAULT), H5Gclose, "cannot open group '" + group + "'");
+      write_numeric_attribute(ctx, g.get(), group, "next_id", H5T_STD_I64LE, H5T_NATIVE_INT64, &b.next_id);
+    }
+    const auto m = static_cast<hsize_t>(b.id.size());
+    const auto w = static_cast<hsize_t>(b.wall_id.size());
+    const auto u = static_cast<hsize_t>(b.unwrapped_index.size());
+    const auto d = static_cast<hsize_t>(dim);
+    const auto real = [&](const char* name, std::initializer_list<hsize_t> extents, const std::vector<double>& v) {
+      write_dataset(group + "/" + name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, extents, v.data());
+    };
+    const auto int64 = [&](const char* name, hsize_t k, const std::vector<std::int64_t>& v) {
+      write_dataset(group + "/" + name, H5T_STD_I64LE, H5T_NATIVE_INT64, {k}, v.data());
+    };
+    int64("index", m, b.index);
+    real("position", {m, d}, b.position);
+    real("velocity", {m, d}, b.velocity);
+    real("density", {m}, b.density);
+    real("internal_energy", {m}, b.internal_energy);
+    real("mass", {m}, b.mass);
+    int64("id", m, b.id);
+    write_dataset(group + "/kind", H5T_STD_I32LE, H5T_NATIVE_INT32, {m}, b.kind.data());
+    write_dataset(group + "/owner", H5T_STD_I32LE, H5T_NATIVE_INT32, {m}, b.owner.data());
+    int64("wall_id", w, b.wall_id);
+    real("wall_density", {w}, b.wall_density);
+    real("wall_internal_energy", {w}, b.wall_internal_energy);
+    int64("unwrapped_index", u, b.unwrapped_index);
+    real("unwrapped_position", {u, d}, b.unwrapped_position);
+    create_group(group + "/sides");
+    for (const auto& side : b.sides) {
+      const std::string sg = group + "/sides/" + side.name;
+      create_group(sg);
+      Handle g(ctx, H5Gopen2(f(), sg.c_str(), H5P_DEFAULT), H5Gclose, "cannot open group '" + sg + "'");
+      write_string_attribute(ctx, g.get(), sg, "kind", side.kind);
+      write_numeric_attribute(ctx, g.get(), sg, "axis", H5T_STD_I32LE, H5T_NATIVE_INT, &side.axis);
+      write_numeric_attribute(ctx, g.get(), sg, "side", H5T_STD_I32LE, H5T_NATIVE_INT, &side.side);
+      for (const auto& [name, value] : side.values)
+        write_numeric_attribute(ctx, g.get(), sg, name.c_str(), H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, &value);
+    }
   }
 
   // Best effort after a failed write_snapshot_objects: unlink what was created.
@@ -625,6 +743,22 @@ struct SnapshotWriter::Impl {
     check("pressure", s.pressure.size(), s.n);
     check("mass", s.mass.size(), s.n);
     check("id", s.id.size(), s.n);
+    if (s.boundary != nullptr) {
+      const BoundarySnapshot& b = *s.boundary;
+      const std::size_t m = b.id.size(), w = b.wall_id.size(), u = b.unwrapped_index.size();
+      const std::size_t D = static_cast<std::size_t>(dim);
+      check("boundary/index", b.index.size(), m);
+      check("boundary/position", b.position.size(), m * D);
+      check("boundary/velocity", b.velocity.size(), m * D);
+      check("boundary/density", b.density.size(), m);
+      check("boundary/internal_energy", b.internal_energy.size(), m);
+      check("boundary/mass", b.mass.size(), m);
+      check("boundary/kind", b.kind.size(), m);
+      check("boundary/owner", b.owner.size(), m);
+      check("boundary/wall_density", b.wall_density.size(), w);
+      check("boundary/wall_internal_energy", b.wall_internal_energy.size(), w);
+      check("boundary/unwrapped_position", b.unwrapped_position.size(), u * D);
+    }
   }
 
   // Closes every identifier; returns false if closing the file failed.
@@ -836,6 +970,7 @@ OutputFile read_output(const std::string& path) {
       s.pressure = real("pressure", {n});
       s.mass = real("mass", {n});
       s.id = read_array<std::int64_t>(ctx, f, group + "/id", H5T_NATIVE_INT64, H5T_INTEGER, {n});
+      if (path_exists(ctx, f, group + "/boundary")) s.boundary = read_boundary_group(ctx, f, group + "/boundary", d);
       out.snapshots.push_back(std::move(s));
     }
   }

@@ -9,6 +9,8 @@
 //                          position, velocity (n x D double), density, internal_energy,
 //                          pressure, mass (n double), id (n int64). n may differ between
 //                          snapshots and may be 0.
+//   /snapshots/NNNNNN/boundary  (scenes with walls or flow boundaries) what a restart needs
+//                          beyond the gas: BoundarySnapshot below, docs/output.md.
 //   /diagnostics           1-D extendible chunked series, one entry per appended row:
 //                          time, dt, mass, energy (double), step, rhs_evals (int64),
 //                          momentum (k x D double).
@@ -27,14 +29,45 @@
 #include <cstddef>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace sphark::io {
 
 // Value of the root attribute `format`.
 inline constexpr const char* output_format_name = "sphark-1";
+
+// The group `boundary` of a snapshot (docs/output.md "The boundary group"): the state of a
+// scene with walls or flow boundaries beyond the gas datasets, for a restart.
+struct BoundarySnapshot {
+  // The state's particles that are not gas (inflow zone, outflow buffer), m of them, with
+  // their place in the state's particle order (the gas of the snapshot fills the others).
+  std::vector<std::int64_t> index;                     // m
+  std::vector<double> position, velocity;              // m*D, not wrapped
+  std::vector<double> density, internal_energy, mass;  // m
+  std::vector<std::int64_t> id;                        // m
+  std::vector<std::int32_t> kind;                      // m: 1 inflow, 2 buffer
+  std::vector<std::int32_t> owner;                     // m: 2·axis + side of its boundary
+  // The Morris wall particles, w of them: their ids and their evolving density and energy.
+  std::vector<std::int64_t> wall_id;
+  std::vector<double> wall_density, wall_internal_energy;
+  // Gas particles whose position in the state is not the snapshot's wrapped one: their index
+  // in the snapshot's datasets and the position (u, u*D).
+  std::vector<std::int64_t> unwrapped_index;
+  std::vector<double> unwrapped_position;
+  std::int64_t next_id = 0;  // the id the next new particle gets
+  // Each boundary side with behaviour: group sides/NAME (x_min, …), attributes kind (string),
+  // axis, side (int) and what its save hook wrote (double each).
+  struct Side {
+    std::string name, kind;
+    int axis = 0, side = 0;
+    std::vector<std::pair<std::string, double>> values;
+  };
+  std::vector<Side> sides;
+};
 
 // One snapshot to write. The spans are only read during write_snapshot().
 struct SnapshotData {
@@ -45,6 +78,7 @@ struct SnapshotData {
   std::span<const double> position, velocity;  // n*D, particle-major: x0 y0 x1 y1 ...
   std::span<const double> density, internal_energy, pressure, mass;  // n
   std::span<const std::int64_t> id;                                   // n
+  const BoundarySnapshot* boundary = nullptr;  // written as the group `boundary` when given
 };
 
 // One row of the per-step diagnostics; only the first D momentum components are stored.
@@ -103,6 +137,7 @@ struct Snapshot {
   std::vector<double> position, velocity;  // n*D, particle-major
   std::vector<double> density, internal_energy, pressure, mass;
   std::vector<std::int64_t> id;
+  std::optional<BoundarySnapshot> boundary;  // if the snapshot has the group
   std::size_t size() const { return density.size(); }
 };
 

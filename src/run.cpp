@@ -39,6 +39,9 @@ std::size_t beyond_walls(const Scene& scene, const SphSystem& sys, std::span<con
   return count;
 }
 
+// "x_min", "y_max": the name of a side (the boundary group's sides/NAME).
+std::string side_name(int axis, int side) { return std::string(1, "xyz"[axis]) + (side == 0 ? "_min" : "_max"); }
+
 bool has_walls(const Scene& scene) {
   for (int a = 0; a < scene.dimension; ++a)
     for (int side = 0; side < 2; ++side)
@@ -129,28 +132,59 @@ std::string physics_difference(const Scene& a, const InitialConditions& x, const
 }  // namespace
 
 // Writes the state y at time t as one snapshot; periodic coordinates are wrapped into the domain.
+// A system with boundaries adds the group `boundary` (docs/output.md): the rest of its state,
+// so that a restart continues it bitwise.
 void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::span<const double> y, double t, long step) {
   const ConstStateView v(y.data(), sys.layout());
   const auto& p = sys.parameters();
   const int D = v.dimension();
+  const bool with_boundary = sys.has_boundaries();
+  io::BoundarySnapshot bs;
+  ParticleSet set;
+  if (with_boundary) set = sys.particle_set();
   // Gas particles only (boundary particles are machinery, not part of the solution).
   std::vector<std::size_t> gas;
   gas.reserve(v.count());
-  for (std::size_t i = 0; i < v.count(); ++i)
-    if (sys.is_gas(i)) gas.push_back(i);
+  for (std::size_t i = 0; i < v.count(); ++i) {
+    if (sys.is_gas(i)) {
+      gas.push_back(i);
+      continue;
+    }
+    // An inflow or buffer particle: as it is in the state, and where.
+    const auto& s = set.sides[static_cast<std::size_t>(set.owners[i])];
+    bs.index.push_back(static_cast<std::int64_t>(i));
+    for (int d = 0; d < D; ++d) {
+      bs.position.push_back(v.x(i, d));
+      bs.velocity.push_back(v.u(i, d));
+    }
+    bs.density.push_back(v.rho(i));
+    bs.internal_energy.push_back(v.e(i));
+    bs.mass.push_back(set.constants.mass[i]);
+    bs.id.push_back(set.constants.id[i]);
+    bs.kind.push_back(static_cast<std::int32_t>(set.kinds[i]));
+    bs.owner.push_back(2 * s.axis + s.side);
+  }
   const std::size_t n = gas.size();
   std::vector<double> pos(D * n), vel(D * n), rho(n), ene(n), pressure(n), mass(n);
   std::vector<std::int64_t> id(n);
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t i = gas[k];
+    bool wrapped = false;
     for (int d = 0; d < D; ++d) {
       double x = v.x(i, d);
       if (p.wraps[d]) {
         const double L = p.domain_max[d] - p.domain_min[d];
         x -= L * std::floor((x - p.domain_min[d]) / L);
       }
+      wrapped = wrapped || x != v.x(i, d);
       pos[k * D + d] = x;
       vel[k * D + d] = v.u(i, d);
+    }
+    // The wrapped position is the same point, not the same bits: the pair sums of a restart
+    // from it would round differently. The state's own is kept for those that moved.
+    if (with_boundary && wrapped) {
+      bs.unwrapped_index.push_back(static_cast<std::int64_t>(k));
+      for (int d = 0; d < D; ++d) bs.unwrapped_position.push_back(v.x(i, d));
     }
     rho[k] = v.rho(i);
     ene[k] = v.e(i);
@@ -170,18 +204,203 @@ void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::sp
   s.pressure = pressure;
   s.mass = mass;
   s.id = id;
+  if (with_boundary) {
+    const Halo& halo = sys.halo();
+    for (std::size_t k = 0; k < halo.size(); ++k)
+      if (halo.kind[k] == ParticleKind::morris) bs.wall_id.push_back(halo.id[k]);
+    bs.wall_density.assign(v.wall_densities().begin(), v.wall_densities().end());
+    bs.wall_internal_energy.assign(v.wall_energies().begin(), v.wall_energies().end());
+    bs.next_id = set.next_id;
+    for (const auto& side : set.sides)
+      bs.sides.push_back({side_name(side.axis, side.side), std::string(boundary_info(side.kind).name), side.axis,
+                          side.side, side.saved});
+    s.boundary = &bs;
+  }
   out.write_snapshot(s);
 }
 
+namespace {
+
+// A restart point that is not a state of the case (a corrupt or foreign file): CaseError
+// naming the file, the snapshot and the dataset, with what was found and what is allowed.
+class RestartCheck {
+ public:
+  RestartCheck(const std::string& file, std::size_t index)
+      : head_("--restart " + file + ": snapshot " + std::to_string(index) + ", "), group_(snapshot_path(index)) {}
+  [[noreturn]] void fail(const std::string& what, const std::string& problem) const {
+    throw CaseError(head_ + (what.empty() ? group_ : group_ + "/" + what) + ": " + problem);
+  }
+  // Every value finite and, if given, within the allowed range ("> 0", ">= 0"); `ids` name
+  // the particle of a bad value (per particle, `per` values each).
+  void values(const std::string& what, const std::vector<double>& v, std::span<const std::int64_t> ids,
+              std::size_t per, int sign) const {
+    for (std::size_t j = 0; j < v.size(); ++j) {
+      const double x = v[j];
+      const bool ok = std::isfinite(x) && (sign == 0 || (sign > 0 ? x > 0.0 : x >= 0.0));
+      if (ok) continue;
+      const std::size_t i = j / per;
+      const std::string who = i < ids.size() ? "particle id " + std::to_string(ids[i]) : "entry " + std::to_string(i);
+      fail(what, who + " has " + number(x) + ", allowed: finite" + (sign > 0 ? " and > 0" : sign < 0 ? " and >= 0" : ""));
+    }
+  }
+  static std::string number(double x) {
+    std::ostringstream o;
+    o << std::setprecision(10) << x;
+    return o.str();
+  }
+
+ private:
+  static std::string snapshot_path(std::size_t index) {
+    std::ostringstream o;
+    o << "/snapshots/" << std::setw(6) << std::setfill('0') << index;
+    return o.str();
+  }
+  std::string head_, group_;
+};
+
+// The fields of a snapshot's gas (and its boundary group) a state is made of: finite, ρ > 0,
+// E >= 0, m > 0 — the state check of the Rhs would refuse anything else at the first step, or
+// a NaN time would run on with NaN times (it did: exit 0).
+void check_restart_values(const RestartCheck& c, const io::Snapshot& s, const Scene& scene) {
+  const double t_end = scene.end_time();
+  if (!std::isfinite(s.time) || s.time < 0.0 || s.time > t_end)
+    c.fail("", "attribute time = " + RestartCheck::number(s.time) + ", allowed: finite, 0 .. " +
+                   RestartCheck::number(t_end) + " (the case's output times)");
+  if (s.step < 0) c.fail("", "attribute step = " + std::to_string(s.step) + ", allowed: >= 0");
+  const std::size_t D = static_cast<std::size_t>(scene.dimension);
+  c.values("position", s.position, s.id, D, 0);
+  c.values("velocity", s.velocity, s.id, D, 0);
+  c.values("density", s.density, s.id, 1, 1);
+  c.values("internal_energy", s.internal_energy, s.id, 1, -1);
+  c.values("mass", s.mass, s.id, 1, 1);
+  if (!s.boundary) return;
+  const io::BoundarySnapshot& b = *s.boundary;
+  c.values("boundary/position", b.position, b.id, D, 0);
+  c.values("boundary/velocity", b.velocity, b.id, D, 0);
+  c.values("boundary/density", b.density, b.id, 1, 1);
+  c.values("boundary/internal_energy", b.internal_energy, b.id, 1, -1);
+  c.values("boundary/mass", b.mass, b.id, 1, 1);
+  c.values("boundary/wall_density", b.wall_density, b.wall_id, 1, 1);
+  c.values("boundary/wall_internal_energy", b.wall_internal_energy, b.wall_id, 1, -1);
+  c.values("boundary/unwrapped_position", b.unwrapped_position, {}, D, 0);
+}
+
+// The state and particle set of a scene with boundaries from a snapshot with its boundary
+// group, checked against the set-up's system `sys` (which it then holds).
+void restore_boundary_state(const RestartCheck& c, const io::Snapshot& s, const Scene& scene, SphSystem& sys,
+                            StartPoint& r) {
+  if (!s.boundary)
+    c.fail("boundary", "missing: a scene with walls or flow boundaries needs it (a file written before their "
+                       "restart was supported cannot be continued)");
+  const io::BoundarySnapshot& b = *s.boundary;
+  const int D = scene.dimension;
+  const ParticleSet setup = sys.particle_set();
+  // Boundary sides: the case's, in its order.
+  if (b.sides.size() != setup.sides.size())
+    c.fail("boundary/sides", std::to_string(b.sides.size()) + " sides, the case has " +
+                                 std::to_string(setup.sides.size()) + " with boundary particles or actions");
+  ParticleSet set;
+  set.sides = setup.sides;
+  for (std::size_t k = 0; k < b.sides.size(); ++k) {
+    const auto& f = b.sides[k];
+    auto& mine = set.sides[k];
+    const std::string name = side_name(mine.axis, mine.side);
+    if (f.name != name || f.kind != boundary_info(mine.kind).name)
+      c.fail("boundary/sides/" + f.name, "a " + f.kind + " side, the case has " + name + " = " +
+                                             std::string(boundary_info(mine.kind).name));
+    mine.saved = f.values;
+  }
+  // Morris walls: the case's particles, with the file's ρ and E.
+  std::vector<std::int64_t> wall_ids;
+  for (std::size_t k = 0; k < sys.halo().size(); ++k)
+    if (sys.halo().kind[k] == ParticleKind::morris) wall_ids.push_back(sys.halo().id[k]);
+  if (b.wall_id != wall_ids)
+    c.fail("boundary/wall_id", std::to_string(b.wall_id.size()) +
+                                   " Morris wall particles whose ids are not the case's " +
+                                   std::to_string(wall_ids.size()));
+  // The state's particle order: the boundary group's at their index, the gas in the others.
+  const std::size_t m = b.id.size(), n = s.size() + m;
+  std::vector<long> slot(n, -1);  // ≥ 0: entry of the boundary group; −1: the next gas particle
+  for (std::size_t j = 0; j < m; ++j) {
+    const std::int64_t i = b.index[j];
+    if (i < 0 || static_cast<std::size_t>(i) >= n || (j > 0 && i <= b.index[j - 1]))
+      c.fail("boundary/index", "entry " + std::to_string(j) + " is " + std::to_string(i) +
+                                   ", allowed: increasing, 0 .. " + std::to_string(n - 1));
+    slot[static_cast<std::size_t>(i)] = static_cast<long>(j);
+  }
+  r.state.assign(StateLayout{D, n, wall_ids.size()}.size(), 0.0);
+  const StateView y(r.state.data(), StateLayout{D, n, wall_ids.size()});
+  std::vector<double> gas_x = s.position;
+  for (std::size_t j = 0; j < b.unwrapped_index.size(); ++j) {
+    const std::int64_t k = b.unwrapped_index[j];
+    if (k < 0 || static_cast<std::size_t>(k) >= s.size())
+      c.fail("boundary/unwrapped_index", "entry " + std::to_string(j) + " is " + std::to_string(k) +
+                                             ", allowed: 0 .. " + std::to_string(s.size()) + " - 1");
+    for (int d = 0; d < D; ++d) gas_x[static_cast<std::size_t>(k) * D + d] = b.unwrapped_position[j * D + d];
+  }
+  std::vector<std::int64_t> ids;
+  for (std::size_t i = 0, g = 0; i < n; ++i) {
+    const bool gas = slot[i] < 0;
+    const std::size_t j = gas ? g++ : static_cast<std::size_t>(slot[i]);
+    const std::vector<double>& x = gas ? gas_x : b.position;
+    const std::vector<double>& u = gas ? s.velocity : b.velocity;
+    for (int d = 0; d < D; ++d) {
+      y.x(i, d) = x[j * D + d];
+      y.u(i, d) = u[j * D + d];
+    }
+    y.rho(i) = gas ? s.density[j] : b.density[j];
+    y.e(i) = gas ? s.internal_energy[j] : b.internal_energy[j];
+    set.constants.mass.push_back(gas ? s.mass[j] : b.mass[j]);
+    set.constants.id.push_back(gas ? s.id[j] : b.id[j]);
+    ids.push_back(set.constants.id.back());
+    if (gas) {
+      set.kinds.push_back(ParticleKind::gas);
+      set.owners.push_back(-1);
+      continue;
+    }
+    const std::int32_t kind = b.kind[j];
+    if (kind != static_cast<std::int32_t>(ParticleKind::inflow) && kind != static_cast<std::int32_t>(ParticleKind::buffer))
+      c.fail("boundary/kind", "particle id " + std::to_string(b.id[j]) + " has kind " + std::to_string(kind) +
+                                  ", allowed: 1 (inflow), 2 (buffer)");
+    set.kinds.push_back(static_cast<ParticleKind>(kind));
+    int owner = -1;
+    for (std::size_t k = 0; k < set.sides.size(); ++k)
+      if (2 * set.sides[k].axis + set.sides[k].side == b.owner[j]) owner = static_cast<int>(k);
+    if (owner < 0)
+      c.fail("boundary/owner", "particle id " + std::to_string(b.id[j]) + " has owner " + std::to_string(b.owner[j]) +
+                                   ", which is not a side of the case with boundary particles");
+    set.owners.push_back(owner);
+  }
+  for (std::size_t w = 0; w < wall_ids.size(); ++w) {
+    y.wall_rho(w) = b.wall_density[w];
+    y.wall_e(w) = b.wall_internal_energy[w];
+  }
+  // Ids: each once, all below the next one; the walls' count as taken.
+  ids.insert(ids.end(), wall_ids.begin(), wall_ids.end());
+  std::sort(ids.begin(), ids.end());
+  if (const auto dup = std::adjacent_find(ids.begin(), ids.end()); dup != ids.end())
+    c.fail("id", "particle id " + std::to_string(*dup) + " occurs twice (gas, boundary group or walls)");
+  if (!ids.empty() && b.next_id <= ids.back())
+    c.fail("boundary", "attribute next_id = " + std::to_string(b.next_id) + ", allowed: > the largest id, " +
+                           std::to_string(ids.back()));
+  set.next_id = b.next_id;
+  // Walls only (no particle comes or goes): the gas is the case's particles.
+  if (!sys.has_particle_actions() && (set.constants.id != setup.constants.id || set.constants.mass != setup.constants.mass))
+    c.fail("", "holds " + std::to_string(s.size()) + " gas and " + std::to_string(m) +
+                   " boundary particles whose ids or masses are not those of the case's " +
+                   std::to_string(setup.constants.id.size()));
+  try {
+    sys.restore_particle_set(set);
+  } catch (const std::invalid_argument& e) {
+    c.fail("boundary", e.what());
+  }
+  r.particles = std::move(set);
+}
+
+}  // namespace
+
 StartPoint load_restart(const Scene& scene, const std::string& file, long k) {
   const std::string head = "--restart " + file + ": ";
-  // Snapshots hold the gas only; boundary particles (walls, inflow zone, outflow buffer) and
-  // the re-entry ids are not in them, so such a scene cannot be continued from one yet.
-  for (int a = 0; a < scene.dimension; ++a)
-    for (int side = 0; side < 2; ++side)
-      if (!boundary_info(scene.boundary[a][side]).restartable)
-        throw CaseError(head + "restart of a scene with walls, inflow, outflow or re-entry boundaries is not "
-                               "supported yet (a snapshot holds the gas particles only)");
   io::OutputFile out;
   try {
     out = io::read_output(file);
@@ -194,25 +413,37 @@ StartPoint load_restart(const Scene& scene, const std::string& file, long k) {
   if (index < 0 || index >= count)
     throw CaseError(head + "--restart-snapshot " + std::to_string(k) + ": the file has " + std::to_string(count) +
                     " snapshots (0 .. " + std::to_string(count - 1) + ", or -1 .. -" + std::to_string(count) + ")");
-  const InitialConditions ic = make_initial_conditions(scene);
+  InitialConditions ic = make_initial_conditions(scene);
   const Scene stored = parse_scene(out.case_text, file + ":/case");
   const InitialConditions stored_ic = make_initial_conditions(stored);
   if (const std::string d = physics_difference(scene, ic, stored, stored_ic); !d.empty())
     throw CaseError(head + "the case differs from the one stored in the file in: " + d +
                     " (a restart must continue the same physics)");
   const io::Snapshot& s = out.snapshots[static_cast<std::size_t>(index)];
-  const std::size_t n = ic.constants.id.size();
-  if (s.size() != n || s.id != ic.constants.id || s.mass != ic.constants.mass)
-    throw CaseError(head + "snapshot " + std::to_string(index) + " holds " + std::to_string(s.size()) +
-                    " particles whose ids or masses are not those of the case's " + std::to_string(n));
-  const StateLayout l{scene.dimension, n, 0};
+  const RestartCheck check(file, static_cast<std::size_t>(index));
+  check_restart_values(check, s, scene);
   StartPoint r;
-  r.state.resize(l.size());
-  const StateView y(r.state.data(), l);
-  std::copy(s.position.begin(), s.position.end(), y.positions().begin());
-  std::copy(s.velocity.begin(), s.velocity.end(), y.velocities().begin());
-  std::copy(s.density.begin(), s.density.end(), y.densities().begin());
-  std::copy(s.internal_energy.begin(), s.internal_energy.end(), y.energies().begin());
+  std::unique_ptr<SphSystem> sys;
+  try {
+    sys = make_scene_system(scene, ic);
+  } catch (const std::invalid_argument& e) {
+    throw CaseError(scene.name + ": " + e.what());
+  }
+  if (sys->has_boundaries()) {
+    restore_boundary_state(check, s, scene, *sys, r);
+  } else {
+    const std::size_t n = ic.constants.id.size();
+    if (s.size() != n || s.id != ic.constants.id || s.mass != ic.constants.mass)
+      check.fail("", "holds " + std::to_string(s.size()) + " particles whose ids or masses are not those of the case's " +
+                         std::to_string(n));
+    const StateLayout l{scene.dimension, n, 0};
+    r.state.resize(l.size());
+    const StateView y(r.state.data(), l);
+    std::copy(s.position.begin(), s.position.end(), y.positions().begin());
+    std::copy(s.velocity.begin(), s.velocity.end(), y.velocities().begin());
+    std::copy(s.density.begin(), s.density.end(), y.densities().begin());
+    std::copy(s.internal_energy.begin(), s.internal_energy.end(), y.energies().begin());
+  }
   r.time = s.time;
   r.step = static_cast<long>(s.step);
   r.snapshot = static_cast<std::size_t>(index);

@@ -64,6 +64,13 @@ Simulation::Simulation(const Scene& scene, int threads, std::optional<StartPoint
   }
   system_->set_threads(threads);
   vectors_ = std::make_shared<StateVectors>(threads);
+  if (start && start->particles) {
+    try {
+      system_->restore_particle_set(*start->particles);
+    } catch (const std::invalid_argument& e) {
+      throw CaseError(scene_.name + ": restart: " + e.what());
+    }
+  }
   if (start) {
     start_time_ = start->time;
     start_step_ = start->step;

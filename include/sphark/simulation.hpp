@@ -43,7 +43,10 @@ class Observer {
 
 // Where a run starts when it is not t = 0 with the set-up's state (a restart).
 struct StartPoint {
-  std::vector<double> state;  // the system's state layout
+  std::vector<double> state;  // the system's state layout (that of `particles` when given)
+  // A scene with boundaries: the particle set `state` belongs to (load_restart), in place of
+  // the set-up's; the gas of a scene without boundaries is the set-up's particles.
+  std::optional<ParticleSet> particles;
   double time = 0.0;
   long step = 0, rhs_evaluations = 0;
   std::size_t snapshot = 0;  // a restart: the index of its snapshot in the file it came from

@@ -11,17 +11,17 @@ namespace sphark {
 namespace {
 
 constexpr std::array<BoundaryKindInfo, 7> kinds{{
-    {BoundaryKind::free, "free", false, false, false, false, true, "matter-vacuum boundary: nothing special (SPEC 2.5)"},
-    {BoundaryKind::periodic, "periodic", true, true, false, false, true, "the opposite side continues the domain"},
-    {BoundaryKind::monaghan, "monaghan", false, false, true, true, false,
+    {BoundaryKind::free, "free", false, false, false, false, "matter-vacuum boundary: nothing special (SPEC 2.5)"},
+    {BoundaryKind::periodic, "periodic", true, true, false, false, "the opposite side continues the domain"},
+    {BoundaryKind::monaghan, "monaghan", false, false, true, true,
      "solid wall of Monaghan virtual particles with the repulsive force (25) (SPEC 2.1)"},
-    {BoundaryKind::morris, "morris", false, false, true, true, false,
+    {BoundaryKind::morris, "morris", false, false, true, true,
      "solid wall of Morris particles whose density and energy evolve (SPEC 2.2)"},
-    {BoundaryKind::inflow, "inflow", false, false, false, true, false,
+    {BoundaryKind::inflow, "inflow", false, false, false, true,
      "particles enter in the [boundary.inflow] state (SPEC 2.3)"},
-    {BoundaryKind::outflow, "outflow", false, false, false, true, false,
+    {BoundaryKind::outflow, "outflow", false, false, false, true,
      "particles leave, plain or through a buffer zone (SPEC 2.3)"},
-    {BoundaryKind::reentry, "reentry", true, true, false, true, false,
+    {BoundaryKind::reentry, "reentry", true, true, false, true,
      "inflow equal to outflow: a leaving particle re-enters at the other side with the initial state (SPEC 2.4)"},
 }};
 

@@ -1,6 +1,6 @@
 // The boundary kinds of SPEC §2, one entry each: the name a case file uses and what the rest of
 // sphark needs to know of a kind without knowing its code (config validation, the neighbour
-// search, the run's wall check, restart). Each kind's behaviour is one class in src/boundary/
+// search, the run's wall check). Each kind's behaviour is one class in src/boundary/
 // (boundary.hpp there says what a kind can do); src/boundary/registry.cpp makes them.
 //   free      matter–vacuum boundary: nothing (§2.5)
 //   periodic  the opposite side continues the domain (both sides)
@@ -11,7 +11,8 @@
 //   reentry   inflow equal to outflow: a particle leaving through one side comes back at the
 //             other with the initial state, seam search (26) (§2.4; both sides)
 // Adding a kind: a BoundaryKind value, its entry in boundary_kinds(), its class in
-// src/boundary/ and one case in make_boundary (registry.cpp).
+// src/boundary/ (with its save hook, so that a restart continues it) and one case in
+// make_boundary (registry.cpp).
 #pragma once
 
 #include <span>
@@ -28,7 +29,6 @@ struct BoundaryKindInfo {
   bool wraps;                // the neighbour search wraps across its axis (26)
   bool wall;                 // a solid wall: no gas may pass its line (checked after every step)
   bool needs_object;         // has behaviour (particles, forces or actions): a class in src/boundary/
-  bool restartable;          // a snapshot holds everything a restart of it needs
   std::string_view summary;  // one line, for messages and documentation
 };
 

@@ -10,9 +10,21 @@ endif()
 set(SPHARK_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with h5py and numpy for the CLI tests")
 set(_cli ${PROJECT_SOURCE_DIR}/tests/cli/cli_tests.py)
 foreach(t bad_inputs overwrite unwritable_output sigkill restart_rk2 restart_arkode_fixed restart_arkode_adaptive
-          restart_refused_with_boundary_particles blowup_rk2 blowup_arkode logs plot_profiles)
+          blowup_rk2 blowup_arkode logs plot_profiles)
   add_test(NAME cli_${t} COMMAND ${SPHARK_PYTHON} ${_cli} $<TARGET_FILE:sphark_cli> ${PROJECT_SOURCE_DIR} ${t})
   set_tests_properties(cli_${t} PROPERTIES LABELS "cli" TIMEOUT 300)
+endforeach()
+
+# Restart of every scene (issue 15): bitwise against an uninterrupted run, and bad restart points.
+set(_cli_restart ${PROJECT_SOURCE_DIR}/tests/cli/cli_restart_tests.py)
+set(_cli_restart_tests bad_point_gas bad_point_boundary)
+foreach(c wall_morris_2d wall_monaghan_2d channel_subsonic_2d reentry_2d reentry_oblique_2d wall_morris_1d wall_monaghan_1d
+          channel_subsonic_1d reentry_1d)
+  list(APPEND _cli_restart_tests bitwise_${c}_rk2 bitwise_${c}_arkode)
+endforeach()
+foreach(t ${_cli_restart_tests})
+  add_test(NAME cli_restart_${t} COMMAND ${SPHARK_PYTHON} ${_cli_restart} $<TARGET_FILE:sphark_cli> ${PROJECT_SOURCE_DIR} ${t})
+  set_tests_properties(cli_restart_${t} PROPERTIES LABELS "cli" TIMEOUT 300)
 endforeach()
 
 add_test(NAME install_consumers

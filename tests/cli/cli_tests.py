@@ -389,17 +389,6 @@ def test_restart_arkode_adaptive(tmp):
                        "--set", "integrator.table=ARKODE_BOGACKI_SHAMPINE_4_2_3"], False)
 
 
-def test_restart_refused_with_boundary_particles(tmp):
-    # Snapshots hold the gas only: a wall scene cannot be continued yet, and says so (exit 2).
-    wall = os.path.join(SRC, "cases", "wall_monaghan_1d.toml")
-    code, _, err = run([wall, "-q", "-o", "first.h5", "--set", "output.times=[0.05]"], tmp)
-    if code != 0:
-        fail("wall run: exit %d: %s" % (code, err))
-    code, _, err = run([wall, "-q", "-o", "second.h5", "--restart", "first.h5"], tmp)
-    if code != 2 or "not supported yet" not in err or os.path.exists(os.path.join(tmp, "second.h5")):
-        fail("restart of a wall scene: exit %d: %s" % (code, err))
-
-
 def blowup_test(tmp, sets, offending_state_written):
     out = os.path.join(tmp, "blow.h5")
     code, _, err = run([CASE, "-o", out] + SMALL + ["--set", "integrator.courant=1.99",

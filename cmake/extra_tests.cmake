@@ -19,7 +19,7 @@ endforeach()
 set(_cli_restart ${PROJECT_SOURCE_DIR}/tests/cli/cli_restart_tests.py)
 set(_cli_restart_tests bad_point_gas bad_point_boundary)
 foreach(c wall_morris_2d wall_monaghan_2d channel_subsonic_2d reentry_2d reentry_oblique_2d wall_morris_1d wall_monaghan_1d
-          channel_subsonic_1d reentry_1d)
+          channel_subsonic_1d reentry_1d sound_wave_advected_1d)
   list(APPEND _cli_restart_tests bitwise_${c}_rk2 bitwise_${c}_arkode)
 endforeach()
 foreach(t ${_cli_restart_tests})

@@ -132,13 +132,14 @@ std::string physics_difference(const Scene& a, const InitialConditions& x, const
 }  // namespace
 
 // Writes the state y at time t as one snapshot; periodic coordinates are wrapped into the domain.
-// A system with boundaries adds the group `boundary` (docs/output.md): the rest of its state,
-// so that a restart continues it bitwise.
+// A system with boundaries, or with an axis the search wraps across, adds the group `boundary`
+// (docs/output.md): the rest of its state, so that a restart continues it bitwise.
 void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::span<const double> y, double t, long step) {
   const ConstStateView v(y.data(), sys.layout());
   const auto& p = sys.parameters();
   const int D = v.dimension();
-  const bool with_boundary = sys.has_boundaries();
+  const bool with_boundary = sys.has_boundaries() || std::find(p.wraps.begin(), p.wraps.begin() + D, true) !=
+                                                         p.wraps.begin() + D;
   io::BoundarySnapshot bs;
   ParticleSet set;
   if (with_boundary) set = sys.particle_set();
@@ -210,7 +211,8 @@ void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::sp
       if (halo.kind[k] == ParticleKind::morris) bs.wall_id.push_back(halo.id[k]);
     bs.wall_density.assign(v.wall_densities().begin(), v.wall_densities().end());
     bs.wall_internal_energy.assign(v.wall_energies().begin(), v.wall_energies().end());
-    bs.next_id = set.next_id;
+    // Without boundaries no particle is ever created: the next id follows the gas's.
+    bs.next_id = sys.has_boundaries() ? set.next_id : (id.empty() ? 0 : *std::max_element(id.begin(), id.end()) + 1);
     for (const auto& side : set.sides)
       bs.sides.push_back({side_name(side.axis, side.side), std::string(boundary_info(side.kind).name), side.axis,
                           side.side, side.saved});
@@ -285,6 +287,22 @@ void check_restart_values(const RestartCheck& c, const io::Snapshot& s, const Sc
   c.values("boundary/unwrapped_position", b.unwrapped_position, {}, D, 0);
 }
 
+// The gas positions of the state: the snapshot's, those it wrapped replaced by the state's own
+// (the boundary group's unwrapped_position), when it has the group.
+std::vector<double> gas_positions(const RestartCheck& c, const io::Snapshot& s, int D) {
+  std::vector<double> x = s.position;
+  if (!s.boundary) return x;
+  const io::BoundarySnapshot& b = *s.boundary;
+  for (std::size_t j = 0; j < b.unwrapped_index.size(); ++j) {
+    const std::int64_t k = b.unwrapped_index[j];
+    if (k < 0 || static_cast<std::size_t>(k) >= s.size())
+      c.fail("boundary/unwrapped_index", "entry " + std::to_string(j) + " is " + std::to_string(k) +
+                                             ", allowed: 0 .. " + std::to_string(s.size()) + " - 1");
+    for (int d = 0; d < D; ++d) x[static_cast<std::size_t>(k) * D + d] = b.unwrapped_position[j * D + d];
+  }
+  return x;
+}
+
 // The state and particle set of a scene with boundaries from a snapshot with its boundary
 // group, checked against the set-up's system `sys` (which it then holds).
 void restore_boundary_state(const RestartCheck& c, const io::Snapshot& s, const Scene& scene, SphSystem& sys,
@@ -330,14 +348,7 @@ void restore_boundary_state(const RestartCheck& c, const io::Snapshot& s, const 
   }
   r.state.assign(StateLayout{D, n, wall_ids.size()}.size(), 0.0);
   const StateView y(r.state.data(), StateLayout{D, n, wall_ids.size()});
-  std::vector<double> gas_x = s.position;
-  for (std::size_t j = 0; j < b.unwrapped_index.size(); ++j) {
-    const std::int64_t k = b.unwrapped_index[j];
-    if (k < 0 || static_cast<std::size_t>(k) >= s.size())
-      c.fail("boundary/unwrapped_index", "entry " + std::to_string(j) + " is " + std::to_string(k) +
-                                             ", allowed: 0 .. " + std::to_string(s.size()) + " - 1");
-    for (int d = 0; d < D; ++d) gas_x[static_cast<std::size_t>(k) * D + d] = b.unwrapped_position[j * D + d];
-  }
+  const std::vector<double> gas_x = gas_positions(c, s, D);
   std::vector<std::int64_t> ids;
   for (std::size_t i = 0, g = 0; i < n; ++i) {
     const bool gas = slot[i] < 0;
@@ -439,7 +450,8 @@ StartPoint load_restart(const Scene& scene, const std::string& file, long k) {
     const StateLayout l{scene.dimension, n, 0};
     r.state.resize(l.size());
     const StateView y(r.state.data(), l);
-    std::copy(s.position.begin(), s.position.end(), y.positions().begin());
+    const std::vector<double> x = gas_positions(check, s, scene.dimension);
+    std::copy(x.begin(), x.end(), y.positions().begin());
     std::copy(s.velocity.begin(), s.velocity.end(), y.velocities().begin());
     std::copy(s.density.begin(), s.density.end(), y.densities().begin());
     std::copy(s.internal_energy.begin(), s.internal_energy.end(), y.energies().begin());

@@ -1,11 +1,12 @@
 #!/usr/bin/python3
 """Restart of every scene (issue 15): `sphark run CASE --restart OUT.h5` continues walls (Monaghan,
-Morris with their evolving density and energy), inflow/outflow buffers and re-entry bitwise as
-an uninterrupted run does, and refuses a restart point that is not a state of the case.
+Morris with their evolving density and energy), inflow/outflow buffers, re-entry and gas that
+crossed a periodic seam bitwise as an uninterrupted run does, and refuses a restart point that
+is not a state of the case.
 
     cli_restart_tests.py SPHARK_EXE SOURCE_DIR TEST_NAME
 
-TEST_NAME is bitwise_CASE_METHOD (CASE one of cases/*.toml without .toml, METHOD rk2 or arkode,
+TEST_NAME is bitwise_CASE_METHOD (CASE one of cases/*.toml without .toml or of DERIVED, METHOD rk2 or arkode,
 ARKODE in fixed-step mode), bad_point_gas or bad_point_boundary. Each test works in a fresh
 temporary directory and exits 1 with a message on the first failure.
 Needs Debian's /usr/bin/python3 with h5py and numpy.
@@ -40,8 +41,12 @@ SMALL = {
 # Derived scenes: (case file, edit of its text). An oblique flow through a re-entry channel
 # carries gas across the periodic seam of y before the restart: positions that the snapshot
 # wraps into the domain and the state does not (the boundary group's unwrapped_position).
-DERIVED = {"reentry_oblique_2d": ("reentry_2d", ("velocity = [0.5, 0.0]", "velocity = [0.5, 0.3]"))}
+# Gas only, the same: a periodic sound wave advected across its seam (the snapshot's boundary
+# group then holds only those positions).
+DERIVED = {"reentry_oblique_2d": ("reentry_2d", ("velocity = [0.5, 0.0]", "velocity = [0.5, 0.3]")),
+           "sound_wave_advected_1d": ("sound_wave_1d", ("pressure = 0.6\n", "pressure = 0.6\nvelocity = [0.5]\n"))}
 SMALL["reentry_oblique_2d"] = SMALL["reentry_2d"]
+SMALL["sound_wave_advected_1d"] = []
 T_RESTART, TIMES = 0.05, "[0.05, 0.1, 0.15]"
 
 
@@ -116,7 +121,9 @@ def bitwise_test(tmp, case, method):
         for g in got:
             t = float(g.attrs["time"])
             a, b = contents(g), contents(full[t])
-            if "boundary" not in g or sorted(a) != sorted(b):
+            if "boundary" not in g:
+                fail("t = %g: the restarted snapshot has no boundary group" % t)
+            if sorted(a) != sorted(b):
                 fail("t = %g: the restarted snapshot has %s, the uninterrupted one %s" % (t, sorted(a), sorted(b)))
             for k in a:
                 if not same(a[k], b[k]):

@@ -9,7 +9,7 @@
 //                          position, velocity (n x D double), density, internal_energy,
 //                          pressure, mass (n double), id (n int64). n may differ between
 //                          snapshots and may be 0.
-//   /snapshots/NNNNNN/boundary  (scenes with walls or flow boundaries) what a restart needs
+//   /snapshots/NNNNNN/boundary  (walls, flow boundaries, periodic axes) what a restart needs
 //                          beyond the gas: BoundarySnapshot below, docs/output.md.
 //   /diagnostics           1-D extendible chunked series, one entry per appended row:
 //                          time, dt, mass, energy (double), step, rhs_evals (int64),

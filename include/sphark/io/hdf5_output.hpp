@@ -41,7 +41,7 @@ namespace sphark::io {
 inline constexpr const char* output_format_name = "sphark-1";
 
 // The group `boundary` of a snapshot (docs/output.md "The boundary group"): the state of a
-// scene with walls or flow boundaries beyond the gas datasets, for a restart.
+// scene with walls, flow boundaries or a periodic axis beyond the gas datasets, for a restart.
 struct BoundarySnapshot {
   // The state's particles that are not gas (inflow zone, outflow buffer), m of them, with
   // their place in the state's particle order (the gas of the snapshot fills the others).

@@ -232,8 +232,8 @@ class RestartCheck {
   [[noreturn]] void fail(const std::string& what, const std::string& problem) const {
     throw CaseError(head_ + (what.empty() ? group_ : group_ + "/" + what) + ": " + problem);
   }
-  // Every value finite and, if given, within the allowed range ("> 0", ">= 0"); `ids` name
-  // the particle of a bad value (per particle, `per` values each).
+  // Every value finite and, by `sign`, any (0), > 0 (1) or >= 0 (−1); `ids` name the particle
+  // of a bad value (per particle, `per` values each).
   void values(const std::string& what, const std::vector<double>& v, std::span<const std::int64_t> ids,
               std::size_t per, int sign) const {
     for (std::size_t j = 0; j < v.size(); ++j) {
@@ -297,7 +297,8 @@ std::vector<double> gas_positions(const RestartCheck& c, const io::Snapshot& s, 
     const std::int64_t k = b.unwrapped_index[j];
     if (k < 0 || static_cast<std::size_t>(k) >= s.size())
       c.fail("boundary/unwrapped_index", "entry " + std::to_string(j) + " is " + std::to_string(k) +
-                                             ", allowed: 0 .. " + std::to_string(s.size()) + " - 1");
+                                             ", allowed: >= 0 and below the snapshot's " + std::to_string(s.size()) +
+                                             " gas particles");
     for (int d = 0; d < D; ++d) x[static_cast<std::size_t>(k) * D + d] = b.unwrapped_position[j * D + d];
   }
   return x;

@@ -110,40 +110,47 @@ def bitwise_test(tmp, case, method):
     print(err.strip())
     if code != 0:
         fail("restart: exit %d: %s" % (code, err))
+    code, _, err = run([path, "-q", "-o", "from0.h5", "--restart", "first.h5", "--restart-snapshot", "0"] + sets + times,
+                       tmp)
+    if code != 0:
+        fail("restart from snapshot 0: exit %d: %s" % (code, err))
     if open(first, "rb").read() != before:
         fail("the restart changed its input file first.h5")
-    with h5py.File(os.path.join(tmp, "full.h5"), "r") as F, h5py.File(os.path.join(tmp, "second.h5"), "r") as S:
+    compared = 0
+    with h5py.File(os.path.join(tmp, "full.h5"), "r") as F:
         full = {float(F["snapshots"][n].attrs["time"]): F["snapshots"][n] for n in names(F)}
-        got = [S["snapshots"][n] for n in names(S)]
-        if [float(g.attrs["time"]) for g in got] != [0.05, 0.1, 0.15]:
-            fail("restarted run: snapshot times %s" % [float(g.attrs["time"]) for g in got])
-        compared = 0
-        for g in got:
-            t = float(g.attrs["time"])
-            a, b = contents(g), contents(full[t])
-            if "boundary" not in g:
-                fail("t = %g: the restarted snapshot has no boundary group" % t)
-            if sorted(a) != sorted(b):
-                fail("t = %g: the restarted snapshot has %s, the uninterrupted one %s" % (t, sorted(a), sorted(b)))
-            for k in a:
-                if not same(a[k], b[k]):
-                    diff = ""
-                    if np.asarray(a[k]).shape == np.asarray(b[k]).shape and np.asarray(a[k]).dtype.kind == "f":
-                        diff = " (max |difference| %g)" % np.max(np.abs(np.asarray(a[k]) - np.asarray(b[k])))
-                    fail("t = %g: %s differs from the uninterrupted run%s" % (t, k, diff))
-                compared += 1
-        for k in ["step", "dt", "time", "mass", "energy", "momentum"]:
-            sa, sb = S["diagnostics"][k][()], F["diagnostics"][k][()]
-            if not same(sa, sb[len(sb) - len(sa):]):
-                fail("diagnostics %s differs from the uninterrupted run's last %d rows" % (k, len(sa)))
+        for name, expect in [("from0.h5", [0.0, 0.05, 0.1, 0.15]), ("second.h5", [0.05, 0.1, 0.15])]:
+            with h5py.File(os.path.join(tmp, name), "r") as S:
+                got = [S["snapshots"][n] for n in names(S)]
+                if [float(g.attrs["time"]) for g in got] != expect:
+                    fail("%s: snapshot times %s, expected %s" % (name, [float(g.attrs["time"]) for g in got], expect))
+                for g in got:
+                    t = float(g.attrs["time"])
+                    a, b = contents(g), contents(full[t])
+                    if "boundary" not in g:
+                        fail("%s t = %g: the restarted snapshot has no boundary group" % (name, t))
+                    if sorted(a) != sorted(b):
+                        fail("%s t = %g: the restarted snapshot has %s, the uninterrupted one %s" %
+                             (name, t, sorted(a), sorted(b)))
+                    for k in a:
+                        if not same(a[k], b[k]):
+                            diff = ""
+                            if np.asarray(a[k]).shape == np.asarray(b[k]).shape and np.asarray(a[k]).dtype.kind == "f":
+                                diff = " (max |difference| %g)" % np.max(np.abs(np.asarray(a[k]) - np.asarray(b[k])))
+                            fail("%s t = %g: %s differs from the uninterrupted run%s" % (name, t, k, diff))
+                        compared += 1
+                for k in ["step", "dt", "time", "mass", "energy", "momentum"]:
+                    sa, sb = S["diagnostics"][k][()], F["diagnostics"][k][()]
+                    if not same(sa, sb[len(sb) - len(sa):]):
+                        fail("%s: diagnostics %s differs from the uninterrupted run's last %d rows" % (name, k, len(sa)))
+                last_ids = np.concatenate([got[-1]["id"][()], got[-1]["boundary/id"][()]])
         # The restart carried boundary state over that matters: Morris walls whose ρ changed
         # since the start, or particles created after the restart time (new ids from next_id).
         with h5py.File(first, "r") as R:
             r = R["snapshots"][names(R)[-1]]
             b0 = R["snapshots"][names(R)[0]]["boundary"]
             rb = r["boundary"]
-            last = got[-1]
-            ids = np.concatenate([last["id"][()], last["boundary/id"][()]])
+            ids = last_ids
             moved_walls = int(np.count_nonzero(rb["wall_density"][()] != b0["wall_density"][()]))
             zone = len(rb["id"])
             new_ids = int(np.count_nonzero(ids >= int(rb.attrs["next_id"])))
@@ -156,9 +163,10 @@ def bitwise_test(tmp, case, method):
             fail("test bug: no inflow or buffer particle at the restart")
         if case in DERIVED and unwrapped == 0:
             fail("test bug: no gas particle had crossed the periodic seam at the restart")
-    print("%s %s: %d datasets and attributes of %d snapshots bitwise identical to the uninterrupted run "
+    print("%s %s: %d datasets and attributes of 7 snapshots (from t = 0.05 and from t = 0) bitwise identical "
+          "to the uninterrupted run "
           "(at the restart: %d Morris wall densities changed, %d zone particles, %d gas positions unwrapped; "
-          "%d particles created after it)" % (case, method, compared, len(got), moved_walls, zone, unwrapped, new_ids))
+          "%d particles created after it)" % (case, method, compared, moved_walls, zone, unwrapped, new_ids))
 
 
 # ----------------------------------------------------------------------------------------

@@ -6,10 +6,14 @@
 #include "sphark/neighbours/cell_list.hpp"
 
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
+#include <cstdio>
+#include <fstream>
 #include <limits>
 #include <numeric>
 #include <stdexcept>
+#include <string>
 
 namespace sphark {
 namespace {
@@ -137,7 +141,264 @@ void apply_initial_features(const Scene& scene, const std::vector<double>& mass,
   }
 }
 
+
+// ---- plan_setup (setup.hpp): the derived quantities, checked before any particle is placed ----
+
+constexpr const char* axis_name[3] = {"x", "y", "z"};
+
+std::string num(double v) { return setup_message_number(v); }
+
+// "regions.1 (right)": the override path of the region and its name.
+std::string region_key(const Scene& s, std::size_t r) {
+  const std::string& name = s.regions[r].name;
+  return "regions." + std::to_string(r) + (name.empty() ? std::string() : " (" + name + ")");
+}
+
+// Estimated peak memory per gas particle. Measured (shock_tube_2d, 30 000 -> 240 000 particles,
+// 1 thread, peak RSS): rk2 ~500 B, ARKODE fixed ~780 B, ARKODE adaptive (Dormand-Prince)
+// ~1190 B, CVODE ~890 B per particle, i.e. 10, 16, 25 and 18 state vectors of 2D + 2 doubles.
+// The estimate stays a little below those (the integrator's vectors, 4 more for the set-up's
+// blocks and the neighbour search's gathered copies, 100 B of mass, id and cell indices), so
+// that it refuses only a run that cannot fit; boundary particles are not counted.
+double bytes_per_particle(const Scene& s) {
+  const IntegratorSettings& in = s.integrator;
+  const double vectors = in.method == IntegratorMethod::rk2      ? 4.0
+                         : in.method == IntegratorMethod::cvode  ? 12.0
+                         : in.mode == StepMode::fixed            ? 10.0
+                                                                 : 12.0;
+  return 8.0 * (2.0 * s.dimension + 2.0) * (vectors + 4.0) + 100.0;
+}
+
+// MemAvailable of /proc/meminfo in bytes; 0 when it cannot be read (then not compared).
+double memory_available() {
+  std::ifstream in("/proc/meminfo");
+  std::string key, unit;
+  double value = 0.0;
+  while (in >> key >> value) {
+    std::getline(in, unit);
+    if (key == "MemAvailable:") return value * 1024.0;  // the file counts kB
+  }
+  return 0.0;
+}
+
+// The memory the set-up and the run will need against MemAvailable (plan.particles set).
+void check_memory(const Scene& scene, SetupPlan& plan) {
+  const double n = static_cast<double>(plan.particles);
+  plan.bytes_per_particle = bytes_per_particle(scene);
+  plan.bytes = n * plan.bytes_per_particle;
+  plan.available = memory_available();
+  // Beyond the address space whatever the machine (and the sizes of the set-up's vectors).
+  const double address_space = static_cast<double>(std::numeric_limits<std::size_t>::max()) / 16.0;
+  const double limit = plan.available > 0.0 ? plan.available : address_space;
+  if (!(plan.bytes <= limit))
+    throw CaseError("particles.count = " + num(static_cast<double>(scene.particle_count)) + ": the set-up needs about " +
+                    num(plan.bytes) + " bytes (" + num(n) + " particles x " + num(plan.bytes_per_particle) +
+                    " bytes for the state, the integrator's vectors and the neighbour search), more than the " +
+                    (plan.available > 0.0 ? num(plan.available) + " bytes available (MemAvailable, /proc/meminfo)"
+                                          : num(address_space) + " bytes a process can address") +
+                    "; lower particles.count");
+}
+
+// The checks that follow the spacing, common to regions and disks: h, the kernel support, the
+// first CFL step and the number of steps.
+// `at_rest_without_force`: nothing at all can accelerate the gas or carry a signal at the start
+// apart from pressure (every velocity equal, no external force, no blast, no Monaghan wall), so
+// with c_max = 0 the CFL step (22)–(24) is unbounded. `interior`: some region has particles a full
+// kernel support away from its faces, which feel exactly the uniform external acceleration.
+void check_plan(const Scene& scene, SetupPlan& plan, bool at_rest_without_force, bool interior) {
+  plan.h = scene.h_factor * plan.spacing;
+  if (!std::isfinite(plan.h) || plan.h < DBL_MIN)
+    throw CaseError("particles.h_factor = " + num(scene.h_factor) + ": h = h_factor x spacing = " + num(plan.h) +
+                    " (spacing " + num(plan.spacing) + ") is not a positive finite normal number");
+  const KernelInfo& k = kernel_info(scene.kernel);
+  if (!(k.support * plan.h > plan.spacing))
+    throw CaseError("particles.h_factor = " + num(scene.h_factor) + ": the kernel support " + num(k.support) +
+                    " h = " + num(k.support * plan.h) + " does not reach the nearest particle (spacing " +
+                    num(plan.spacing) + "): no particle would interact; h_factor must be > " + num(1.0 / k.support) +
+                    " for sph.kernel = " + std::string(k.name));
+
+  // A wrapping axis (periodic, re-entry) must hold 3 cells of one support: the minimum-image
+  // search (cell_list.hpp) refuses less, but only after the set-up has placed every particle.
+  for (int d = 0; d < scene.dimension && !scene.disk; ++d) {
+    const BoundaryKindInfo& b = boundary_info(scene.boundary[d][0]);
+    const double length = scene.domain_max[d] - scene.domain_min[d], support = k.support * plan.h;
+    if (b.wraps && !(std::floor(length / support) >= 3.0))
+      throw CaseError("boundary." + std::string(axis_name[d]) + " = \"" + std::string(b.name) + "\": the axis is " +
+                      num(length) + " long, less than 3 kernel supports (3 x " + num(support) + " = " + num(3.0 * support) +
+                      ", h = particles.h_factor x spacing = " + num(plan.h) +
+                      "): the minimum-image search needs 3 cells across it; raise particles.count or lower particles.h_factor");
+  }
+
+  // The first CFL step, from above (setup.hpp): (24) without the velocity term, (23) with the
+  // uniform external acceleration alone (felt exactly by interior particles of a uniform region).
+  const double alpha = scene.viscosity.enabled ? scene.viscosity.alpha : 0.0;
+  const double signal = plan.sound_speed * (1.0 + 1.2 * alpha);
+  const double signal_dt = signal > 0.0 ? plan.h / signal : std::numeric_limits<double>::infinity();
+  double g = 0.0;
+  if (scene.external.uniform_enabled && interior)
+    for (int d = 0; d < scene.dimension; ++d) g = std::hypot(g, scene.external.uniform[d]);
+  const double force_dt = g > 0.0 ? std::sqrt(plan.h / g) : std::numeric_limits<double>::infinity();
+  const double K = scene.integrator.courant_number;
+  plan.first_step = K * std::min(signal_dt, force_dt);
+  const std::string inputs = "integrator.courant = " + num(K) + ", h = " + num(plan.h) +
+                             " (particles.h_factor x spacing), largest initial sound speed " + num(plan.sound_speed) +
+                             ", viscosity.alpha = " + num(alpha) +
+                             (g > 0.0 ? ", |external.uniform| = " + num(g) : std::string());
+  if (std::isinf(plan.first_step) && at_rest_without_force) {
+    std::string keys;
+    for (std::size_t r = 0; r < scene.regions.size(); ++r) keys += (r ? ", " : "") + ("regions." + std::to_string(r) + ".pressure");
+    throw CaseError(keys + " = 0: the sound speed is 0 everywhere and the gas is at rest (or moves uniformly) with "
+                    "no force on it: nothing limits the CFL step (22)-(24), it is unbounded, and nothing would happen "
+                    "(at rest the total energy is 0 and its drift 0/0); give a region a pressure > 0");
+  }
+  if (!(plan.first_step > 0.0))
+    throw CaseError("integrator.courant = " + num(K) + ": the first CFL step (22)-(24) is about " +
+                    num(plan.first_step) + ", not a positive number (" + inputs + ")");
+  const double t_end = scene.end_time();
+  plan.steps = std::isfinite(plan.first_step) ? t_end / plan.first_step : 0.0;
+  if (plan.steps > static_cast<double>(scene.integrator.max_steps))
+    throw CaseError("integrator.max_steps = " + num(static_cast<double>(scene.integrator.max_steps)) +
+                    ": the run to t = " + num(t_end) + " (the last of output.times) needs " +
+                    (std::isfinite(plan.steps) ? "at least about " + num(plan.steps) : std::string("more than 1e+308")) +
+                    " steps: the first CFL step (22)-(24) is at most " + num(plan.first_step) + " (" + inputs +
+                    "); raise integrator.max_steps or change those keys");
+}
+
+SetupPlan plan_regions(const Scene& scene) {
+  const int dim = scene.dimension;
+  if (scene.regions.empty()) throw CaseError("the case has no gas region");
+  if (scene.particle_count == 0) throw CaseError("particles.count must be at least 1");
+  double scale = 0.0;  // the largest |coordinate| of the domain
+  for (int d = 0; d < dim; ++d) {
+    const double w = scene.domain_max[d] - scene.domain_min[d];
+    if (!std::isfinite(w))
+      throw CaseError(std::string("domain.max, domain.min: the width on axis ") + axis_name[d] + ", " +
+                      num(scene.domain_max[d]) + " - " + num(scene.domain_min[d]) + ", overflows to " + num(w) +
+                      "; the width must be a finite number");
+    scale = std::max({scale, std::abs(scene.domain_min[d]), std::abs(scene.domain_max[d])});
+  }
+  double total_mass = 0.0;
+  for (std::size_t r = 0; r < scene.regions.size(); ++r) {
+    const Region& reg = scene.regions[r];
+    const double v = volume(reg, dim);
+    if (!(v > 0.0) || !std::isfinite(v))
+      throw CaseError(region_key(scene, r) + ": the volume of the region (the product of its widths) is " + num(v) +
+                      "; it must be a positive finite number");
+    if (!std::isfinite(reg.state.density * v))
+      throw CaseError(region_key(scene, r) + ": density = " + num(reg.state.density) + ": the region's mass density x volume = " +
+                      num(reg.state.density * v) + " overflows");
+    total_mass += reg.state.density * v;
+  }
+  if (!std::isfinite(total_mass)) throw CaseError("regions: the total gas mass " + num(total_mass) + " overflows");
+  SetupPlan plan;
+  // The same mass as make_initial_conditions computes (bitwise: same operations).
+  plan.mass = total_mass / static_cast<double>(scene.particle_count);
+  if (!(plan.mass > 0.0))
+    throw CaseError("particles.count = " + num(static_cast<double>(scene.particle_count)) + ": the particle mass M/N = " +
+                    num(plan.mass) + " (M = " + num(total_mass) + ") underflows to 0");
+
+  // The lattice total, in floating point: the counts themselves may not fit a long yet.
+  double total = 0.0;
+  if (dim == 1) {
+    total = static_cast<double>(scene.particle_count);
+  } else {
+    for (const Region& reg : scene.regions) {
+      const double dx = std::pow(plan.mass / reg.state.density, 1.0 / dim);
+      double nr = 1.0;
+      for (int d = 0; d < dim; ++d) nr *= std::max(1.0, std::round((reg.max[d] - reg.min[d]) / dx));
+      total += nr;
+    }
+  }
+  // (std::size_t holds ~1.8e19; a larger total is refused by the memory check anyway.)
+  plan.particles = total < 1e19 ? static_cast<std::size_t>(total) : std::numeric_limits<std::size_t>::max();
+  // The memory first: it bounds the counts, so the lattice below fits a long.
+  check_memory(scene, plan);
+  plan.counts = lattice_counts(scene, plan.mass);
+
+  // Every region gets particles (along every axis at its equal-mass spacing), or the counts.
+  std::string got;
+  for (std::size_t r = 0; r < scene.regions.size(); ++r) {
+    long nr = 1;
+    for (int d = 0; d < dim; ++d) nr *= plan.counts[r][d];
+    got += (r ? ", " : "") + region_key(scene, r) + " " + std::to_string(nr);
+  }
+  for (std::size_t r = 0; r < scene.regions.size(); ++r) {
+    const Region& reg = scene.regions[r];
+    const double dx = std::pow(plan.mass / reg.state.density, 1.0 / dim);
+    for (int d = 0; d < dim; ++d) {
+      const double L = reg.max[d] - reg.min[d];
+      const bool empty = dim == 1 ? plan.counts[r][0] == 0 : std::round(L / dx) < 1.0;
+      if (!empty) continue;
+      // 1D: n_r = ρ V / m ≥ 1 needs N ≥ M / (ρ V); 2D/3D: round(L/Δx) ≥ 1 needs Δx ≤ 2L, N ≥ M / (ρ (2L)^D).
+      const double needed = dim == 1 ? total_mass / (reg.state.density * L)
+                                     : total_mass / (reg.state.density * std::pow(2.0 * L, dim));
+      throw CaseError(region_key(scene, r) + ": density = " + num(reg.state.density) +
+                      (dim == 1 ? std::string(": the region gets no particle")
+                                : std::string(": the region holds less than half a particle along axis ") + axis_name[d] +
+                                      " (the lattice would stretch one particle over it)") +
+                      ": at the equal mass m = M/N = " + num(plan.mass) + " its spacing is " + num(dx) +
+                      " for a width of " + num(L) + " (particles per region: " + got +
+                      "); raise particles.count to at least " + std::to_string(static_cast<long long>(std::min(std::ceil(needed), 9e18))) + " or the region's density");
+    }
+  }
+
+  // The spacings, as make_initial_conditions computes them: Δx_max for h, the smallest against
+  // the resolution of positions (particles closer than ~1000 ulps of their coordinates merge).
+  double dx_min = std::numeric_limits<double>::infinity();
+  std::size_t densest = 0;
+  for (std::size_t r = 0; r < scene.regions.size(); ++r)
+    for (int d = 0; d < dim; ++d) {
+      const double step = (scene.regions[r].max[d] - scene.regions[r].min[d]) / static_cast<double>(plan.counts[r][d]);
+      plan.spacing = std::max(plan.spacing, step);
+      if (step < dx_min) dx_min = step, densest = r;
+    }
+  if (!(dx_min > 1024.0 * DBL_EPSILON * scale))
+    throw CaseError(region_key(scene, densest) + ": the lattice spacing " + num(dx_min) +
+                    " is below what double-precision positions near " + num(scale) + " resolve (" +
+                    num(1024.0 * DBL_EPSILON * scale) + "); lower particles.count or move the domain nearer 0");
+
+  // c_max and whether anything but pressure could move the gas at the start.
+  const EquationOfState eos = scene.eos();
+  bool uniform_velocity = scene.perturbation.velocity == 0.0;
+  for (const Region& reg : scene.regions) {
+    plan.sound_speed = std::max(plan.sound_speed, eos.sound_speed_of(reg.state.density, reg.state.pressure));
+    uniform_velocity = uniform_velocity && reg.velocity_radial == 0.0 && reg.state.velocity == scene.regions[0].state.velocity;
+  }
+  if (scene.has(BoundaryKind::inflow)) {
+    plan.sound_speed = std::max(plan.sound_speed, eos.sound_speed_of(scene.inflow.density, scene.inflow.pressure));
+    uniform_velocity = uniform_velocity && scene.inflow.velocity == scene.regions[0].state.velocity;
+  }
+  const bool forceless = uniform_velocity && !scene.external.any() && !(scene.blast && scene.blast->energy != 0.0) &&
+                         !scene.has(BoundaryKind::monaghan);
+  // A particle a kernel support away from every face of its region (2h < 2.6 Δx ⇒ > 2 h/Δx + 1 per axis).
+  bool interior = false;
+  const double layers = 2.0 * kernel_info(scene.kernel).support * scene.h_factor * plan.spacing;
+  for (std::size_t r = 0; r < scene.regions.size() && !interior; ++r) {
+    bool all = true;
+    for (int d = 0; d < dim; ++d) all = all && scene.regions[r].max[d] - scene.regions[r].min[d] > layers + plan.spacing;
+    interior = all;
+  }
+  check_plan(scene, plan, forceless, interior);
+  return plan;
+}
+
 }  // namespace
+
+std::string setup_message_number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.4g", v);
+  return buf;
+}
+
+SetupPlan plan_setup(const Scene& scene) {
+  if (!scene.disk) return plan_regions(scene);
+  SetupPlan plan = plan_disk(scene);
+  check_memory(scene, plan);
+  // The disk's gas is never at rest (it rotates in the potential): no "unbounded" case; its
+  // external force is balanced by the rotation, so (23) is not estimated from it.
+  check_plan(scene, plan, false, false);
+  return plan;
+}
 
 PhysicsParameters physics_parameters(const Scene& scene, double h) {
   PhysicsParameters p;
@@ -159,12 +420,9 @@ PhysicsParameters physics_parameters(const Scene& scene, double h) {
 InitialConditions make_initial_conditions(const Scene& scene) {
   const int dim = scene.dimension;
   if (scene.disk) return make_disk(scene);  // [disk] instead of [[regions]]: setup_disk.cpp
-  if (scene.regions.empty()) throw CaseError("the case has no gas region");
-  if (scene.particle_count == 0) throw CaseError("particles.count must be at least 1");
-  double total_mass = 0.0;
-  for (const auto& r : scene.regions) total_mass += r.state.density * volume(r, dim);
-  const double m_nominal = total_mass / static_cast<double>(scene.particle_count);
-  const auto counts = lattice_counts(scene, m_nominal);
+  // Every derived quantity checked before a particle is placed; the plan's counts are the lattice.
+  const SetupPlan plan = plan_setup(scene);
+  const auto& counts = plan.counts;
   const EquationOfState ic_eos = scene.eos();
   double dx = 0.0;  // the largest spacing of any region
 

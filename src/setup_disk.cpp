@@ -2,6 +2,7 @@
 // ρ(r) = ρ0 / cosh(r/L) (28) out to r = R, in rotational equilibrium
 // v_φ² = r dΦ/dr + (r/ρ) dp/dr in the external potential of the case (27).
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <numbers>
 #include <numeric>
@@ -106,14 +107,52 @@ std::vector<Ring> place_rings(DiskProfile& prof, std::size_t n, double m) {
   return rings;
 }
 
+std::string num(double v) { return setup_message_number(v); }
+
 }  // namespace
 
-InitialConditions make_disk(const Scene& scene) {
+SetupPlan plan_disk(const Scene& scene) {
   if (!scene.disk) throw CaseError("make_disk: the case has no [disk]");
   if (scene.dimension != 2) throw CaseError("a [disk] needs dimension = 2");
   const Disk& disk = *scene.disk;
   const std::size_t n = scene.particle_count;
   if (n < 8) throw CaseError("particles.count = " + std::to_string(n) + ": a [disk] needs at least 8 particles");
+  const std::string shape = "disk.rho0 = " + num(disk.rho0) + ", disk.scale = " + num(disk.scale) + ", disk.radius = " + num(disk.radius);
+  const DiskProfile prof(disk);
+  SetupPlan plan;
+  plan.particles = n;
+  // The same m and spacing as make_disk computes (same operations).
+  const double total = prof.total_mass();
+  if (!(total > 0.0) || !std::isfinite(total))
+    throw CaseError(shape + ": the disk's mass M(R) = " + num(total) + " is not a positive finite number");
+  plan.mass = total / static_cast<double>(n);
+  if (!(plan.mass > 0.0))
+    throw CaseError("particles.count = " + num(static_cast<double>(n)) + ": the particle mass M/N = " + num(plan.mass) +
+                    " underflows to 0");
+  const double edge = prof.density(disk.radius);
+  if (!(edge > 0.0))
+    throw CaseError("disk.radius = " + num(disk.radius) + ": the density at the edge, disk.rho0 / cosh(R/L) = " +
+                    num(edge) + ", underflows (R/L = " + num(disk.radius / disk.scale) + "; it must stay below ~700)");
+  plan.spacing = std::sqrt(plan.mass / edge);
+  // The smallest spacing, at the centre, against the resolution of positions near the disk.
+  const double centre_spacing = std::sqrt(plan.mass / disk.rho0);
+  const double scale = std::max(std::abs(disk.centre[0]), std::abs(disk.centre[1])) + disk.radius;
+  if (!std::isfinite(plan.spacing) || !(centre_spacing > 1024.0 * DBL_EPSILON * scale))
+    throw CaseError(shape + ": the spacing sqrt(m/rho) runs from " + num(centre_spacing) + " at the centre to " +
+                    num(plan.spacing) + " at the edge, which double-precision positions near " + num(scale) +
+                    " do not resolve; change particles.count or the disk");
+  // c_max from below: the centre particle's summation density is within a few % of rho0 (half
+  // of it is a safe floor); c grows with ρ for the polytropic profile and not at all for the
+  // isothermal one.
+  const double rho_c = 0.5 * disk.rho0;
+  plan.sound_speed = scene.eos().sound_speed_of(rho_c, prof.pressure(rho_c, scene.gamma));
+  return plan;
+}
+
+InitialConditions make_disk(const Scene& scene) {
+  const SetupPlan plan = plan_setup(scene);  // every derived quantity checked first
+  const Disk& disk = *scene.disk;
+  const std::size_t n = plan.particles;
   const double gamma = scene.gamma;
 
   DiskProfile prof(disk);

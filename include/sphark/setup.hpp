@@ -13,8 +13,9 @@
 // the low-density side apart at the contact.
 // The smoothing length is one for all particles (the paper's constant h):
 //   h = h_factor · Δx_max   (default h_factor = 1.3),
-// Δx_max the spacing of the lowest-density region, so that every region has at least the
-// nominal number of neighbours (denser regions have more).
+// Δx_max the largest spacing L_a / n_a of any region (the lowest-density region's, up to the
+// rounding of the counts), so that every region has at least the nominal number of neighbours
+// (denser regions have more). Every region gets particles (plan_setup refuses one that would not).
 //
 // particles.smooth_interfaces = true replaces, at particles within 2h of another region, the
 // step of the initial ρ and p by their Shepard-normalised SPH interpolants of the region values,
@@ -26,9 +27,10 @@
 // resolves it. Particles without a neighbour in another region are untouched.
 #pragma once
 
-#include <vector>
-
+#include <array>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "sphark/hydro/system.hpp"
 #include "sphark/scene.hpp"
@@ -41,6 +43,34 @@ struct InitialConditions {
   std::vector<double> state;  // StateLayout order (the gas; make_scene_system adds the boundaries')
   double spacing = 0.0;       // Δx_max (the largest region spacing; h = h_factor Δx_max)
 };
+
+// The derived quantities of a scene's set-up, checked before anything large is allocated and
+// before the output is created (plan_setup). Every figure follows from the scene alone.
+struct SetupPlan {
+  std::size_t particles = 0;  // gas particles the set-up will place (the lattice total, N for a disk)
+  double mass = 0.0;          // nominal particle mass m = M / N
+  double spacing = 0.0;       // Δx_max (regions) or Δ(R) (disk)
+  double h = 0.0;             // h_factor × spacing
+  double bytes_per_particle = 0.0;
+  double bytes = 0.0;         // estimated memory of the run: particles × bytes_per_particle
+  double available = 0.0;     // MemAvailable of /proc/meminfo in bytes (0: unknown, not compared)
+  // An upper estimate of the first CFL step (22)–(24): K min(h / (c_max (1 + 1.2 α)), sqrt(h/|g|)),
+  // c_max the largest initial sound speed and g the uniform external acceleration (the actual
+  // step can only be smaller: velocity divergence and pressure forces add to (23)–(24)); so
+  // steps = t_end / first_step is a lower estimate of the steps the run takes.
+  double sound_speed = 0.0;  // c_max
+  double first_step = 0.0;
+  double steps = 0.0;
+  std::vector<std::array<long, 3>> counts;  // particles per axis of each region (empty for a disk)
+};
+
+// Checks every derived quantity of the set-up and throws CaseError, naming the keys, for one that
+// cannot give a meaningful run: a region that gets no particle (with the counts), a width, mass,
+// spacing or h that overflows, underflows or is not finite, a kernel support that reaches no
+// neighbour, more memory than MemAvailable, a first CFL step that is unbounded (all pressures 0,
+// the gas at rest, no force) or 0, and more steps than integrator.max_steps. Cheap: no particle
+// is placed. make_initial_conditions (and so make_disk) calls it first.
+SetupPlan plan_setup(const Scene& scene);
 
 InitialConditions make_initial_conditions(const Scene& scene);
 
@@ -73,6 +103,14 @@ std::unique_ptr<SphSystem> make_scene_system(const Scene& scene, InitialConditio
 // pressure force the particles really feel; rings within 2h of the edge (whose kernel sees the
 // vacuum) use the continuum (r/ρ) dp/dr of (28) instead. Counter-clockwise (L_z > 0).
 InitialConditions make_disk(const Scene& scene);
+
+// The [disk]'s part of plan_setup (setup_disk.cpp): particles, mass, spacing and c_max of the
+// initial profile, checked (CaseError); plan_setup adds h, memory and the first step.
+SetupPlan plan_disk(const Scene& scene);
+
+// A number as the set-up's messages write it: %g with 4 digits (a limit reads 1e+308, not 309
+// digits; 1e-320, stored as a subnormal 9.99989e-321, reads back as 1e-320).
+std::string setup_message_number(double v);
 
 // PhysicsParameters of a scene for a given smoothing length.
 PhysicsParameters physics_parameters(const Scene& scene, double h);

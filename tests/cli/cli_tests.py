@@ -100,20 +100,60 @@ def test_bad_inputs(tmp):
         ("domain min >= max", None, ["domain.max=[-1.0]"], ["domain"]),
         ("missing required key", ("count = 1000", ""), [], ["particles.count"]),
         ("missing case file", "MISSING", [], ["no_such_case.toml"]),
+        # Derived quantities (setup.hpp plan_setup): accepted keys whose set-up or run cannot
+        # give an answer. ("CASE", name) runs cases/name instead of shock_tube_1d.toml.
+        ("region without particles", None, ["regions.1.density=1e-6"],
+         ["regions.1 (right)", "no particle", "regions.0 (left) 1000", "regions.1 (right) 0", "particles.count"]),
+        ("2D region without particles", ("CASE", "shock_tube_2d.toml"), ["regions.1.density=1e-6", "particles.count=2000"],
+         ["regions.1", "less than half a particle along axis", "particles.count"]),
+        ("both pressures 0", None, ["regions.0.pressure=0", "regions.1.pressure=0"],
+         ["regions.0.pressure, regions.1.pressure = 0", "unbounded"]),
+        ("count 1e12", None, ["particles.count=1000000000000"], ["particles.count = 1e+12", "bytes", "MemAvailable"]),
+        ("count 2^63-1", None, ["particles.count=9223372036854775807"], ["particles.count = 9.223e+18", "MemAvailable"]),
+        ("count 2^62 in 2D", ("CASE", "shock_tube_2d.toml"), ["particles.count=4611686018427387904"],
+         ["particles.count = 4.612e+18", "MemAvailable"]),
+        ("disk count 1e12", ("CASE", "galactic_disk_2d.toml"), ["particles.count=1000000000000"],
+         ["particles.count = 1e+12", "MemAvailable"]),
+        ("domain width overflows", None, ["domain.min=[-1e308]", "domain.max=[1e308]"],
+         ["domain.max, domain.min", "axis x", "overflows"]),
+        ("disk edge density underflows", ("CASE", "galactic_disk_2d.toml"), ["disk.radius=1000.0"],
+         ["disk.radius = 1000", "underflows"]),
+        ("h_factor = 1e-320", None, ["particles.h_factor=1e-320"], ["particles.h_factor = 1e-320", "normal"]),
+        ("support misses neighbours", None, ["particles.h_factor=0.4"], ["particles.h_factor = 0.4", "must be > 0.5"]),
+        ("courant = 1e-320", None, ["integrator.courant=1e-320"], ["integrator.courant = 1e-320", "integrator.max_steps"]),
+        ("alpha = 1e308", None, ["viscosity.alpha=1e308"], ["integrator.max_steps", "viscosity.alpha = 1e+308"]),
+        ("external.uniform = 1e308", None, ["external.uniform=[1e308]"],
+         ["integrator.max_steps", "|external.uniform| = 1e+308"]),
+        ("end time 1e308", None, ["output.times=[0.01, 1e308]"], ["integrator.max_steps", "t = 1e+308", "output.times"]),
+        ("max_steps below the estimate", None, ["integrator.max_steps=10"],
+         ["integrator.max_steps = 10:", "raise integrator.max_steps"]),
+        ("disk max_steps below the estimate", ("CASE", "galactic_disk_2d.toml"), ["integrator.max_steps=10"],
+         ["integrator.max_steps = 10:"]),
     ]
     out = os.path.join(tmp, "out.h5")
     messages = []
     for label, edit, sets, needles in bad:
+        for f in (out, os.path.join(tmp, "out.xmf")):  # a keep-going run: each row starts clean
+            if os.path.exists(f):
+                os.remove(f)
         path = os.path.join(tmp, "bad.toml")
         if edit == "MISSING":
             path = os.path.join(tmp, "no_such_case.toml")
+        elif edit and edit[0] == "CASE":
+            with open(path, "w") as f:
+                f.write(open(os.path.join(SRC, "cases", edit[1])).read())
         else:
             with open(path, "w") as f:
                 f.write(case_text(edit))
         args = [path, "-o", out]
         for s in sets:
             args += ["--set", s]
-        code, _, err = run(args, tmp)
+        try:
+            # A refusal is immediate; a set-up that spins or a run without end is a failure.
+            code, _, err = run(args, tmp, timeout=60)
+        except subprocess.TimeoutExpired:
+            fail("%s: no answer within 60 s (expected exit 2 at once)" % label)
+            continue
         msg = err.strip()
         messages.append((label, code, msg))
         if code != 2:

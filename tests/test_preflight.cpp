@@ -1,0 +1,168 @@
+// The derived quantities of the set-up, checked before any particle is placed (setup.hpp,
+// plan_setup): every case that cannot give a meaningful run is refused by make_initial_conditions
+// with a CaseError naming the keys, before anything large is allocated.
+#include <boost/test/unit_test.hpp>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "sphark/config.hpp"
+#include "sphark/setup.hpp"
+#include "support.hpp"
+
+using namespace sphark;
+
+namespace {
+
+const std::string tube_1d = testing::source_path("cases/shock_tube_1d.toml");
+const std::string tube_2d = testing::source_path("cases/shock_tube_2d.toml");
+const std::string disk_2d = testing::source_path("cases/galactic_disk_2d.toml");
+
+// The message of the CaseError make_initial_conditions throws for the case with `sets`
+// ("" if it throws none).
+std::string refusal(const std::string& file, const std::vector<std::string>& sets) {
+  const Scene s = load_scene(file, sets);
+  try {
+    make_initial_conditions(s);
+  } catch (const CaseError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+void check_refused(const std::string& file, const std::vector<std::string>& sets, const std::vector<std::string>& needles) {
+  const std::string message = refusal(file, sets);
+  BOOST_TEST_INFO("message: " << message);
+  BOOST_TEST_REQUIRE(!message.empty(), "no CaseError");
+  BOOST_TEST(message.find('\n') == std::string::npos, "one line");
+  for (const std::string& n : needles) {
+    BOOST_TEST_INFO("message: " << message);
+    BOOST_TEST(message.find(n) != std::string::npos, "'" << n << "' missing");
+  }
+}
+
+}  // namespace
+
+BOOST_AUTO_TEST_SUITE(preflight)
+
+// The plan's figures are the set-up's: same spacing, h, particle count and counts per region.
+BOOST_AUTO_TEST_CASE(plan_matches_the_set_up) {
+  for (const std::string& file : {tube_1d, tube_2d, disk_2d}) {
+    BOOST_TEST_CONTEXT(file) {
+      const Scene s = load_scene(file, {"particles.count=4000"});
+      const SetupPlan plan = plan_setup(s);
+      const InitialConditions ic = make_initial_conditions(s);
+      BOOST_TEST(plan.spacing == ic.spacing);
+      BOOST_TEST(plan.h == ic.parameters.h);
+      BOOST_TEST(plan.particles == ic.constants.mass.size());
+      BOOST_TEST(plan.bytes == static_cast<double>(plan.particles) * plan.bytes_per_particle);
+      BOOST_TEST(plan.first_step > 0.0);
+      BOOST_TEST(plan.steps == s.end_time() / plan.first_step);
+    }
+  }
+}
+
+// The first-step estimate is an upper bound of the step the Rhs of the initial state allows:
+// so t_end / first_step never overstates the steps (a refusal is never a false alarm).
+BOOST_AUTO_TEST_CASE(first_step_is_an_upper_bound) {
+  const std::vector<std::vector<std::string>> variants = {
+      {}, {"viscosity.alpha=3.0"}, {"external.uniform=[-50.0]"}, {"regions.1.density=0.125"}, {"viscosity.enabled=false"}};
+  for (const auto& sets : variants) {
+    std::vector<std::string> all = sets;
+    all.push_back("particles.count=400");
+    const Scene s = load_scene(tube_1d, all);
+    const SetupPlan plan = plan_setup(s);
+    InitialConditions ic = make_initial_conditions(s);
+    auto sys = make_scene_system(s, ic);
+    std::vector<double> ydot(sys->state_size());
+    BOOST_TEST_REQUIRE(sys->evaluate(0.0, ic.state.data(), ydot.data()) == 0);
+    const double actual = s.integrator.courant_number * sys->last_limits().min();
+    BOOST_TEST_INFO(all.front());
+    BOOST_TEST(actual <= plan.first_step * (1.0 + 1e-12));
+  }
+}
+
+// A region lighter than one particle of the equal mass: refused with the counts (it used to be
+// left empty, every particle on the left, exit 0), in 1D and 2D.
+BOOST_AUTO_TEST_CASE(every_region_gets_particles) {
+  check_refused(tube_1d, {"regions.1.density=1e-6"},
+                {"regions.1 (right)", "density = 1e-06", "no particle", "regions.0 (left) 1000", "regions.1 (right) 0",
+                 "particles.count to at least 1000001"});
+  check_refused(tube_2d, {"regions.1.density=1e-6", "particles.count=2000"},
+                {"regions.1", "less than half a particle along axis", "particles.count"});
+  // At a count that gives the light region one particle, the run is accepted and h is h_factor
+  // times its spacing: the spacing of the lowest-density region (docs/cases.md).
+  const Scene s = load_scene(tube_1d, {"regions.1.density=1e-3"});
+  const InitialConditions ic = make_initial_conditions(s);
+  BOOST_TEST(ic.spacing == 1.0);  // the right region [0, 1] holds one particle
+  BOOST_TEST(ic.parameters.h == s.h_factor * 1.0);
+}
+
+BOOST_AUTO_TEST_CASE(pressures_zero_at_rest) {
+  check_refused(tube_1d, {"regions.0.pressure=0", "regions.1.pressure=0"},
+                {"regions.0.pressure, regions.1.pressure = 0", "unbounded"});
+  // Moving gas, an external force or a Monaghan wall can still set a step: not refused here.
+  BOOST_TEST(refusal(tube_1d, {"regions.0.pressure=0", "regions.1.pressure=0", "regions.0.velocity=[1.0]"}).empty());
+  BOOST_TEST(refusal(tube_1d, {"regions.0.pressure=0", "regions.1.pressure=0", "external.uniform=[-1.0]"}).empty());
+}
+
+// Counts whose memory no machine has: refused with both figures before any allocation (the
+// set-up used to grow at ~90 MB/s, or spin in the 1D count rounding at 2^63 - 1).
+BOOST_AUTO_TEST_CASE(memory_refused_up_front) {
+  check_refused(tube_1d, {"particles.count=1000000000000"}, {"particles.count = 1e+12", "bytes", "MemAvailable"});
+  check_refused(tube_1d, {"particles.count=9223372036854775807"}, {"particles.count = 9.223e+18", "MemAvailable"});
+  check_refused(tube_2d, {"particles.count=4611686018427387904"}, {"particles.count = 4.612e+18", "MemAvailable"});
+  check_refused(disk_2d, {"particles.count=1000000000000"}, {"particles.count = 1e+12", "MemAvailable"});
+  const SetupPlan plan = plan_setup(load_scene(tube_1d));
+  BOOST_TEST(plan.bytes_per_particle > 0.0);
+  BOOST_TEST(plan.bytes < plan.available);
+}
+
+BOOST_AUTO_TEST_CASE(overflowing_geometry) {
+  check_refused(tube_1d, {"domain.min=[-1e308]", "domain.max=[1e308]"}, {"domain.max, domain.min", "overflows", "axis x"});
+  check_refused(disk_2d, {"disk.radius=1000.0"}, {"disk.radius = 1000", "underflows"});
+  // Spacing below the resolution of the coordinates: particles would merge.
+  check_refused(tube_1d, {"domain.min=[1e6]", "domain.max=[1000002.0]", "regions.0.min=[1e6]", "regions.0.max=[1000001.0]",
+                          "regions.1.min=[1000001.0]", "regions.1.max=[1000002.0]", "particles.count=10000000"},
+                {"regions.", "lattice spacing", "resolve"});
+}
+
+BOOST_AUTO_TEST_CASE(smoothing_length) {
+  // A periodic axis narrower than 3 supports: refused before the lattice is placed, in %g.
+  check_refused(tube_2d, {"particles.count=300"},
+                {"boundary.y = \"periodic\"", "less than 3 kernel supports", "particles.h_factor"});
+  check_refused(tube_1d, {"particles.h_factor=1e-320"}, {"particles.h_factor = 1e-320", "not a positive finite normal"});
+  check_refused(tube_1d, {"particles.h_factor=0.4"}, {"particles.h_factor = 0.4", "does not reach", "must be > 0.5"});
+  check_refused(disk_2d, {"particles.h_factor=0.4"}, {"particles.h_factor = 0.4", "does not reach"});
+}
+
+// Accepted values that made a run practically endless: refused with the estimate of the steps,
+// the key to raise and the inputs of the estimate.
+BOOST_AUTO_TEST_CASE(steps_against_max_steps) {
+  check_refused(tube_1d, {"integrator.courant=1e-320"}, {"integrator.courant = 1e-320"});
+  check_refused(tube_1d, {"viscosity.alpha=1e308"}, {"integrator.max_steps = 1e+07", "viscosity.alpha = 1e+308"});
+  check_refused(tube_1d, {"external.uniform=[1e308]"}, {"integrator.max_steps", "|external.uniform| = 1e+308"});
+  check_refused(tube_1d, {"output.times=[0.01, 1e308]"}, {"integrator.max_steps", "t = 1e+308", "output.times"});
+  check_refused(tube_1d, {"integrator.max_steps=10"},
+                {"integrator.max_steps = 10:", "needs at least about", "raise integrator.max_steps"});
+  check_refused(disk_2d, {"integrator.max_steps=10"}, {"integrator.max_steps = 10:"});
+  // The estimate is a lower bound: the case as it stands runs in far fewer than 1e7 steps.
+  const SetupPlan plan = plan_setup(load_scene(tube_1d));
+  BOOST_TEST(plan.steps > 50.0);
+  BOOST_TEST(plan.steps < 1e4);
+}
+
+// Every case of cases/ passes the checks unchanged.
+BOOST_AUTO_TEST_CASE(every_case_accepted) {
+  for (const char* name : {"channel_1d", "channel_2d", "channel_subsonic_1d", "channel_subsonic_2d", "free_boundary_2d",
+                           "galactic_disk_2d", "noh_2d", "reentry_1d", "reentry_2d", "sedov_2d", "shock_tube_1d",
+                           "shock_tube_2d", "sod_1d", "sound_wave_1d", "strong_shock_1d", "wall_monaghan_1d",
+                           "wall_monaghan_2d", "wall_morris_1d", "wall_morris_2d"}) {
+    BOOST_TEST_CONTEXT(name) {
+      BOOST_CHECK_NO_THROW(plan_setup(load_scene(testing::source_path(std::string("cases/") + name + ".toml"))));
+    }
+  }
+}
+
+BOOST_AUTO_TEST_SUITE_END()

@@ -132,8 +132,8 @@ void apply_initial_features(const Scene& scene, const std::vector<double>& mass,
       }
     }
     if (inside.empty())
-      throw CaseError("blast.radius = " + std::to_string(b.radius) +
-                      ": no particle within it of blast.centre (the nearest is at " + std::to_string(nearest) + ")");
+      throw CaseError("blast.radius = " + setup_message_number(b.radius) +
+                      ": no particle within it of blast.centre (the nearest is at " + setup_message_number(nearest) + ")");
     // ΔE_i = E W_i / Σ_j m_j W_j: Σ m_i ΔE_i = E, smooth in r (a top hat in a few particles
     // makes their cold neighbours' energy (8) negative within one step: SPH does pdV work with
     // the neighbour's pressure).

@@ -120,6 +120,9 @@ BOOST_AUTO_TEST_CASE(memory_refused_up_front) {
 }
 
 BOOST_AUTO_TEST_CASE(overflowing_geometry) {
+  // The blast's radius in %g (it was printed with std::to_string: "0.000100").
+  check_refused(testing::source_path("cases/sedov_2d.toml"), {"blast.radius=0.0001"},
+                {"blast.radius = 0.0001:", "no particle within it"});
   check_refused(tube_1d, {"domain.min=[-1e308]", "domain.max=[1e308]"}, {"domain.max, domain.min", "overflows", "axis x"});
   check_refused(disk_2d, {"disk.radius=1000.0"}, {"disk.radius = 1000", "underflows"});
   // Spacing below the resolution of the coordinates: particles would merge.

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <fstream>
 #include <limits>
+#include <numbers>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -217,6 +218,18 @@ void check_plan(const Scene& scene, SetupPlan& plan, bool at_rest_without_force,
                     num(plan.spacing) + "): no particle would interact; h_factor must be > " + num(1.0 / k.support) +
                     " for sph.kernel = " + std::string(k.name));
 
+  // The densest particles' neighbours, ~ the volume of the support's ball / spacing_min^D: h is
+  // the lowest density's, so a density contrast (or a huge h_factor) multiplies them.
+  const double ratio = k.support * plan.h / plan.spacing_min;
+  const int D = scene.dimension;
+  plan.neighbours = D == 1 ? 2.0 * ratio : D == 2 ? std::numbers::pi * ratio * ratio : 4.0 / 3.0 * std::numbers::pi * ratio * ratio * ratio;
+  if (!(plan.neighbours <= max_neighbours))
+    throw CaseError("particles.h_factor = " + num(scene.h_factor) + ": the densest particles (spacing " + num(plan.spacing_min) +
+                    ") would have about " + num(plan.neighbours) + " neighbours within the kernel support " + num(k.support * plan.h) +
+                    " (h = h_factor x the largest spacing " + num(plan.spacing) + "), more than " + num(max_neighbours) +
+                    ": every Rhs evaluation would take ~" + num(plan.neighbours * 1e-8) +
+                    " s per particle; lower particles.h_factor or the density contrast of the regions");
+
   // A wrapping axis (periodic, re-entry) must hold 3 cells of one support: the minimum-image
   // search (cell_list.hpp) refuses less, but only after the set-up has placed every particle.
   for (int d = 0; d < scene.dimension && !scene.disk; ++d) {
@@ -352,6 +365,7 @@ SetupPlan plan_regions(const Scene& scene) {
       plan.spacing = std::max(plan.spacing, step);
       if (step < dx_min) dx_min = step, densest = r;
     }
+  plan.spacing_min = dx_min;
   if (!(dx_min > 1024.0 * DBL_EPSILON * scale))
     throw CaseError(region_key(scene, densest) + ": the lattice spacing " + num(dx_min) +
                     " is below what double-precision positions near " + num(scale) + " resolve (" +

@@ -136,6 +136,7 @@ SetupPlan plan_disk(const Scene& scene) {
   plan.spacing = std::sqrt(plan.mass / edge);
   // The smallest spacing, at the centre, against the resolution of positions near the disk.
   const double centre_spacing = std::sqrt(plan.mass / disk.rho0);
+  plan.spacing_min = centre_spacing;
   const double scale = std::max(std::abs(disk.centre[0]), std::abs(disk.centre[1])) + disk.radius;
   if (!std::isfinite(plan.spacing) || !(centre_spacing > 1024.0 * DBL_EPSILON * scale))
     throw CaseError(shape + ": the spacing sqrt(m/rho) runs from " + num(centre_spacing) + " at the centre to " +

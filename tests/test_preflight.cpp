@@ -138,6 +138,16 @@ BOOST_AUTO_TEST_CASE(smoothing_length) {
   check_refused(tube_1d, {"particles.h_factor=1e-320"}, {"particles.h_factor = 1e-320", "not a positive finite normal"});
   check_refused(tube_1d, {"particles.h_factor=0.4"}, {"particles.h_factor = 0.4", "does not reach", "must be > 0.5"});
   check_refused(disk_2d, {"particles.h_factor=0.4"}, {"particles.h_factor = 0.4", "does not reach"});
+  // A support over millions of particles (the set-up's inflow zone alone grew for minutes).
+  check_refused(testing::source_path("cases/channel_1d.toml"), {"particles.h_factor=1e6"},
+                {"particles.h_factor = 1e+06", "neighbours", "more than 1e+05"});
+  // A density contrast of 1e6 in 1D: the light region's spacing sets h for the dense one.
+  check_refused(tube_1d, {"regions.1.density=1e-6", "particles.count=2000000"}, {"neighbours", "density contrast"});
+  for (const std::string& file : {tube_1d, tube_2d, disk_2d}) {
+    const SetupPlan plan = plan_setup(load_scene(file));
+    BOOST_TEST(plan.neighbours > 2.0);
+    BOOST_TEST(plan.neighbours < 200.0);
+  }
 }
 
 // Accepted values that made a run practically endless: refused with the estimate of the steps,

@@ -50,7 +50,9 @@ struct SetupPlan {
   std::size_t particles = 0;  // gas particles the set-up will place (the lattice total, N for a disk)
   double mass = 0.0;          // nominal particle mass m = M / N
   double spacing = 0.0;       // Δx_max (regions) or Δ(R) (disk)
+  double spacing_min = 0.0;   // the smallest spacing (the densest region, the disk's centre)
   double h = 0.0;             // h_factor × spacing
+  double neighbours = 0.0;    // particles within one kernel support at spacing_min (the most any has)
   double bytes_per_particle = 0.0;
   double bytes = 0.0;         // estimated memory of the run: particles × bytes_per_particle
   double available = 0.0;     // MemAvailable of /proc/meminfo in bytes (0: unknown, not compared)
@@ -67,10 +69,15 @@ struct SetupPlan {
 // Checks every derived quantity of the set-up and throws CaseError, naming the keys, for one that
 // cannot give a meaningful run: a region that gets no particle (with the counts), a width, mass,
 // spacing or h that overflows, underflows or is not finite, a kernel support that reaches no
-// neighbour, more memory than MemAvailable, a first CFL step that is unbounded (all pressures 0,
+// neighbour or more than max_neighbours particles, more memory than MemAvailable, a first CFL step that is unbounded (all pressures 0,
 // the gas at rest, no force) or 0, and more steps than integrator.max_steps. Cheap: no particle
 // is placed. make_initial_conditions (and so make_disk) calls it first.
 SetupPlan plan_setup(const Scene& scene);
+
+// The most particles within one kernel support that plan_setup accepts: the pair loop costs
+// ~10 ns a pair, so 1e5 neighbours is ~1 ms per particle and evaluation, beyond any run's budget
+// (the cases have 5-150; a density contrast ρ_max/ρ_min multiplies the nominal count by it).
+inline constexpr double max_neighbours = 1e5;
 
 InitialConditions make_initial_conditions(const Scene& scene);
 

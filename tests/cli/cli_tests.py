@@ -120,6 +120,8 @@ def test_bad_inputs(tmp):
          ["disk.radius = 1000", "underflows"]),
         ("h_factor = 1e-320", None, ["particles.h_factor=1e-320"], ["particles.h_factor = 1e-320", "normal"]),
         ("support misses neighbours", None, ["particles.h_factor=0.4"], ["particles.h_factor = 0.4", "must be > 0.5"]),
+        ("h_factor = 1e6", ("CASE", "channel_1d.toml"), ["particles.h_factor=1e6"],
+         ["particles.h_factor = 1e+06", "neighbours", "more than 1e+05"]),
         ("courant = 1e-320", None, ["integrator.courant=1e-320"], ["integrator.courant = 1e-320", "integrator.max_steps"]),
         ("alpha = 1e308", None, ["viscosity.alpha=1e308"], ["integrator.max_steps", "viscosity.alpha = 1e+308"]),
         ("external.uniform = 1e308", None, ["external.uniform=[1e308]"],

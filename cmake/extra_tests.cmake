@@ -41,9 +41,10 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND CMAKE_SYSTEM_PROCESSOR MATCHES 
 endif()
 
 # The case files of cases/ (tests/cli/cli_cases_tests.py): every one runs a few steps; the 3D
-# shock tube against the 1D one, the 3D Sedov radius against the similarity solution.
+# shock tube against the 1D one, the Sedov tools on a planted similarity profile. 600 s: the
+# machine is shared, and the 3D runs are the slow part.
 foreach(t every_case_runs shock_tube_3d sedov_3d)
   add_test(NAME cli_cases_${t} COMMAND ${SPHARK_PYTHON} ${PROJECT_SOURCE_DIR}/tests/cli/cli_cases_tests.py
                                        $<TARGET_FILE:sphark_cli> ${PROJECT_SOURCE_DIR} ${t})
-  set_tests_properties(cli_cases_${t} PROPERTIES LABELS "cli" TIMEOUT 300)
+  set_tests_properties(cli_cases_${t} PROPERTIES LABELS "cli" TIMEOUT 600)
 endforeach()

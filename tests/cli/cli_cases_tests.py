@@ -47,11 +47,11 @@ def short_run(path, case, tmp, out, divide=1, fraction=0.01, t_end=None):
     if t_end is None:
         t_end = fraction * float(case["output"]["times"][0])
     count = max(int(case["particles"]["count"]) // divide, 1)
-    args = ["run", path, "-q", "-f", "--threads", "1", "-o", out, "--set", "particles.count=%d" % count,
+    args = ["run", path, "-f", "--threads", "1", "-o", out, "--set", "particles.count=%d" % count,
             "--set", "output.times=[%r]" % t_end]
     code, _, err = run(args, tmp)
     if code != 0:
-        fail("%s: sphark %s: exit %d: %s" % (os.path.basename(path), " ".join(args[2:]), code, err.strip()))
+        fail("%s: sphark %s: exit %d: %s" % (os.path.basename(path), " ".join(args), code, err.strip()))
     return t_end
 
 
@@ -126,7 +126,7 @@ def test_shock_tube_3d(tmp):
     # The same spacing along x: 2 / (0.002 * 4^(1/3)) = 630 particles in 1D.
     path1, case1 = case_of("shock_tube_1d")
     n1 = round(2.0 / (0.002 * 4 ** (1.0 / 3.0)))
-    code, _, err = run(["run", path1, "-q", "-f", "-o", "st1.h5", "--set", "particles.count=%d" % n1,
+    code, _, err = run(["run", path1, "-f", "-o", "st1.h5", "--set", "particles.count=%d" % n1,
                         "--set", "output.times=[%r]" % t_end], tmp)
     if code != 0:
         fail("shock_tube_1d: exit %d: %s" % (code, err.strip()))

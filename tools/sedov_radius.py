@@ -12,7 +12,8 @@ The radius is measured as `sphark bench stability` part (c) does for cases/sedov
   * the peak: the shell with the largest rho_bar;
   * R: outside the peak, the radius where rho_bar falls to (rho_bar_peak + rho0)/2 — the
     middle of the smeared jump — linearly interpolated between shell centres.
-The radius of the peak shell is printed too. The similarity solution is
+The radius of the peak shell is printed too. The measurement resolves about one shell: a
+sharp jump is found within one spacing (tests/cli/cli_cases_tests.py sedov_3d plants one). The similarity solution is
 R = xi0 (E t^2 / rho0)^(1/(D+2)), xi0 from tools/sedov_similarity.py (the similarity ODEs)
 for the case's gamma; E = blast.energy, rho0 = the density of the first region.
 

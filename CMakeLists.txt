@@ -13,12 +13,17 @@ option(SPHARK_BUILD_TESTS "Build the Boost.Test suite" ON)
 
 # Dependencies: Debian packages only (README "Dependencies").
 #   libsundials-dev libeigen3-dev libboost-test-dev libhdf5-dev libtomlplusplus-dev libcli11-dev
+#   libmuparser-dev
 find_package(SUNDIALS 6.4 REQUIRED COMPONENTS arkode cvode nvecserial)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
+# muparser (region fields as expressions, src/expressions.cpp) ships no CMake package; found by
+# path, so the exported link line of a static library names the library file itself.
+find_path(MUPARSER_INCLUDE_DIR muParser.h REQUIRED)
+find_library(MUPARSER_LIBRARY muparser REQUIRED)
 
 set(SPHARK_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion)
 
@@ -35,8 +40,8 @@ target_compile_options(sphark PRIVATE ${SPHARK_WARNINGS})
 target_compile_definitions(sphark PRIVATE SPHARK_VERSION="${PROJECT_VERSION}")
 target_link_libraries(sphark
   PUBLIC SUNDIALS::arkode SUNDIALS::cvode SUNDIALS::nvecserial Eigen3::Eigen OpenMP::OpenMP_CXX
-  PRIVATE tomlplusplus::tomlplusplus HDF5::HDF5)  # targets: exported by name (cmake/install.cmake)
-target_include_directories(sphark PRIVATE ${HDF5_C_INCLUDE_DIRS})
+  PRIVATE tomlplusplus::tomlplusplus HDF5::HDF5 ${MUPARSER_LIBRARY})  # targets: exported by name (cmake/install.cmake)
+target_include_directories(sphark PRIVATE ${HDF5_C_INCLUDE_DIRS} ${MUPARSER_INCLUDE_DIR})
 set_target_properties(sphark PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # The pair loops (src/hydro/pair_loop_*.cpp, one file per kernel and instruction set): std::sqrt
 # without its errno path (it blocks vectorisation). The *_avx2.cpp files are the same code for

@@ -10,6 +10,7 @@
 #include "sphark/config.hpp"
 
 #include "sphark/boundary/registry.hpp"
+#include "sphark/expressions.hpp"
 
 // Debian's libtomlplusplus is a compiled shared library (its CMake/pkg-config files add these
 // two definitions; repeat them here so that a plain compile line links too).
@@ -59,6 +60,7 @@ struct KeySchema {
   std::optional<Bound> hi = std::nullopt;
   std::string_view allowed = {};       // replaces the text derived from the range ("1, 2 or 3")
   const TableSchema* table = nullptr;  // Type::table / Type::table_array: its keys
+  bool expression = false;             // a number (array) whose values may also be expression strings
 };
 
 struct TableSchema {
@@ -140,10 +142,12 @@ const TableSchema region_schema{
         {.name = "name", .type = Type::string},
         {.name = "min", .type = Type::number_array, .required = true},
         {.name = "max", .type = Type::number_array, .required = true},
-        {.name = "density", .type = Type::number, .required = true, .lo = above(0.0)},
-        {.name = "pressure", .type = Type::number, .required = true, .lo = at_least(0.0)},
-        {.name = "velocity", .type = Type::number_array},
+        // density, pressure, velocity components: numbers or expressions (expressions.hpp)
+        {.name = "density", .type = Type::number, .required = true, .lo = above(0.0), .expression = true},
+        {.name = "pressure", .type = Type::number, .required = true, .lo = at_least(0.0), .expression = true},
+        {.name = "velocity", .type = Type::number_array, .expression = true},
         {.name = "velocity_radial", .type = Type::number},  // scene.hpp Region
+        {.name = "centre", .type = Type::number_array},     // the origin of r in expressions
     }};
 
 // [blast] and [perturbation] (scene.hpp Blast, Perturbation): set-ups of the stability cases.
@@ -166,7 +170,15 @@ const TableSchema particles_schema{
         {.name = "count", .type = Type::integer, .required = true, .lo = at_least(1.0)},
         {.name = "h_factor", .type = Type::number, .lo = above(0.0)},
         {.name = "smooth_interfaces", .type = Type::boolean},
+        {.name = "h", .type = Type::number, .lo = above(0.0)},  // with initial.file only
     }};
+
+// [initial] (user_initial.hpp): the particles from an HDF5 file instead of [[regions]] / [disk].
+const TableSchema initial_schema{"[initial]",
+                                 {
+                                     {.name = "file", .type = Type::string, .required = true},
+                                     {.name = "snapshot", .type = Type::integer},
+                                 }};
 
 const TableSchema viscosity_schema{"[viscosity]",
                                    {
@@ -258,6 +270,7 @@ const TableSchema root_schema{
         {.name = "integrator", .type = Type::table, .table = &integrator_schema},
         {.name = "output", .type = Type::table, .table = &output_schema},
         {.name = "disk", .type = Type::table, .table = &disk_schema},
+        {.name = "initial", .type = Type::table, .table = &initial_schema},
         {.name = "external", .type = Type::table, .table = &external_schema},
         {.name = "blast", .type = Type::table, .table = &blast_schema},
         {.name = "perturbation", .type = Type::table, .table = &perturbation_schema},
@@ -731,7 +744,9 @@ class Reader {
 
   [[noreturn]] void wrong_type(const Scope& s, std::string_view key, const toml::node& n) const {
     const KeySchema& k = s.schema->at(key);
-    std::string what = "expected " + type_text(k) + ", got " + kind_of(n);
+    std::string what = "expected " + type_text(k);
+    if (k.expression) what += k.type == Type::number ? " or an expression string" : " (or expression strings)";
+    what += ", got " + kind_of(n);
     if (n.is_string() && !n.source().path)  // made by parse_override_value's fallback
       what += " (the override value is not valid TOML, so it was taken as a string)";
     msg_.fail(&n, s.path(key), what);
@@ -931,6 +946,38 @@ void read_boundary(const Reader& r, const Scope& root, Scene& scene) {
   r.boolean(mor, "mirror", scene.morris_mirror);
 }
 
+// [[regions]] density, pressure: a number, or a string, an expression (expressions.hpp).
+void read_field(const Reader& r, const Scope& s, std::string_view key, double& value,
+                std::optional<FieldExpression>& expression) {
+  if (const toml::node* n = s.get(key); n && n->is_string()) {
+    expression = FieldExpression{n->as_string()->get(), r.msg().where(n) + ": " + s.path(key)};
+    return;
+  }
+  r.number(s, key, value);
+}
+
+// [[regions]] velocity: numbers, or with some components expressions.
+void read_velocity(const Reader& r, const Scope& s, int dim, Region& region) {
+  const toml::node* n = s.get("velocity");
+  const toml::array* a = n ? n->as_array() : nullptr;
+  if (!a || std::none_of(a->begin(), a->end(), [](const toml::node& e) { return e.is_string(); })) {
+    r.vector(s, "velocity", dim, region.state.velocity);
+    return;
+  }
+  if (a->size() != static_cast<std::size_t>(dim))
+    r.msg().fail(n, s.path("velocity"),
+                 "must have " + std::to_string(dim) + " components (dimension = " + std::to_string(dim) + "), not " +
+                     std::to_string(a->size()));
+  for (int d = 0; d < dim; ++d) {
+    const toml::node& e = *a->get(static_cast<std::size_t>(d));
+    if (const auto* text = e.as_string())
+      region.expressions.velocity[d] =
+          FieldExpression{text->get(), r.msg().where(n) + ": " + s.path("velocity") + "." + std::to_string(d)};
+    else
+      region.state.velocity[d] = r.as_number(e, s.path("velocity"), s, "velocity");
+  }
+}
+
 void read_regions(const Reader& r, const Scope& root, Scene& scene) {
   const toml::node* n = r.fetch(root, "regions");
   if (!n->is_array()) r.wrong_type(root, "regions", *n);
@@ -952,10 +999,13 @@ void read_regions(const Reader& r, const Scope& root, Scene& scene) {
     r.string(s, "name", region.name);
     r.vector(s, "min", dim, region.min);
     r.vector(s, "max", dim, region.max);
-    r.number(s, "density", region.state.density);
-    r.number(s, "pressure", region.state.pressure);
-    r.vector(s, "velocity", dim, region.state.velocity);
+    read_field(r, s, "density", region.state.density, region.expressions.density);
+    read_field(r, s, "pressure", region.state.pressure, region.expressions.pressure);
+    read_velocity(r, s, dim, region);
     r.number(s, "velocity_radial", region.velocity_radial);
+    if (r.vector(s, "centre", dim, region.expressions.centre) && !region.expressions.any())
+      r.msg().fail(s.get("centre"), s.path("centre"),
+                   "only for fields given as expressions (it is the origin of r); no field of this region is one");
     for (int d = 0; d < dim; ++d) {
       const std::string axis(axis_names[d]);
       if (!(region.max[d] > region.min[d]))
@@ -971,6 +1021,7 @@ void read_regions(const Reader& r, const Scope& root, Scene& scene) {
                      "the region must lie inside the domain, but on axis " + axis +
                          " it ends above domain.max = " + show_vector(scene.domain_max, dim));
     }
+    set_nominal_state(region, dim);  // after the box checks: the means are taken over the box
     for (std::size_t j = 0; j < scene.regions.size(); ++j) {
       const Region& other = scene.regions[j];
       bool overlap = true;
@@ -1026,6 +1077,34 @@ bool read_disk(const Reader& r, const Scope& root, Scene& scene) {
   return true;
 }
 
+// [initial] file instead of [[regions]] / [disk] (user_initial.hpp): false if the case has none.
+// What the file provides (the particles and their state) may not also be given by the case.
+bool read_initial(const Reader& r, const Scope& root, Scene& scene) {
+  const toml::node* n = root.get("initial");
+  if (!n) return false;
+  const Scope s = r.table(root, "initial");
+  InitialFile f;
+  r.string(s, "file", f.path);
+  if (trim(f.path).empty()) r.msg().fail(s.get("file"), s.path("file"), "must name an HDF5 file");
+  std::int64_t k = 0;
+  r.integer(s, "snapshot", k);
+  f.snapshot = static_cast<long>(k);
+  f.where = r.msg().where(s.get("file")) + ": initial.file = " + quote(f.path);
+  for (const char* key : {"regions", "disk", "blast", "perturbation"})
+    if (const toml::node* other = root.get(key))
+      r.msg().fail(other, key, "not with initial.file: the particles and their state come from " + quote(f.path));
+  for (int axis = 0; axis < scene.dimension; ++axis)
+    for (int side = 0; side < 2; ++side)
+      if (const BoundaryKindInfo& b = boundary_info(scene.boundary[axis][side]); !b.restartable)
+        r.msg().fail(s.get("file"), s.path("file"),
+                     "not supported with " + quote(b.name) + " boundaries yet (boundary." +
+                         std::string(axis_names[axis]) + (side == 0 ? "_min" : "_max") +
+                         "; walls, inflow, outflow and re-entry set up their particles from [[regions]]); "
+                         "use \"free\" or \"periodic\"");
+  scene.initial = std::move(f);
+  return true;
+}
+
 void read_external(const Reader& r, const Scope& root, Scene& scene) {
   const Scope s = r.table(root, "external");
   ExternalForce& f = scene.external;
@@ -1058,10 +1137,19 @@ void read_sph(const Reader& r, const Scope& root, Scene& scene) {
 
 void read_particles(const Reader& r, const Scope& root, Scene& scene) {
   const Scope s = r.table(root, "particles");
+  r.number(s, "h_factor", scene.h_factor);
+  if (scene.initial) {  // the particles are the file's (read_initial)
+    for (const char* key : {"count", "smooth_interfaces"})
+      if (const toml::node* n = s.get(key))
+        r.msg().fail(n, s.path(key), "not with initial.file: the particles come from " + quote(scene.initial->path));
+    r.number(s, "h", scene.initial->h);
+    return;
+  }
+  if (const toml::node* n = s.get("h"))
+    r.msg().fail(n, s.path("h"), "only with initial.file (a lattice's h is particles.h_factor times its spacing)");
   std::int64_t count = 0;
   r.integer(s, "count", count);
   scene.particle_count = static_cast<std::size_t>(count);
-  r.number(s, "h_factor", scene.h_factor);
   r.boolean(s, "smooth_interfaces", scene.smooth_interfaces);
 }
 
@@ -1188,7 +1276,7 @@ Scene read_scene(const toml::table& doc, const Messages& msg, std::string name) 
   read_sph(r, root, scene);
   read_domain(r, root, scene);
   read_boundary(r, root, scene);
-  if (!read_disk(r, root, scene)) read_regions(r, root, scene);
+  if (!read_initial(r, root, scene) && !read_disk(r, root, scene)) read_regions(r, root, scene);
   read_external(r, root, scene);
   read_particles(r, root, scene);
   read_viscosity(r, root, scene);

@@ -1,6 +1,8 @@
 #include "sphark/setup.hpp"
 
 #include "sphark/boundary/registry.hpp"
+#include "sphark/expressions.hpp"
+#include "sphark/initial_file.hpp"
 
 #include "sphark/kernels/kernels.hpp"
 #include "sphark/neighbours/cell_list.hpp"
@@ -159,6 +161,7 @@ PhysicsParameters physics_parameters(const Scene& scene, double h) {
 InitialConditions make_initial_conditions(const Scene& scene) {
   const int dim = scene.dimension;
   if (scene.disk) return make_disk(scene);  // [disk] instead of [[regions]]: setup_disk.cpp
+  if (scene.initial) return make_file_initial_conditions(scene);  // [initial] file: initial_file.cpp
   if (scene.regions.empty()) throw CaseError("the case has no gas region");
   if (scene.particle_count == 0) throw CaseError("particles.count must be at least 1");
   double total_mass = 0.0;
@@ -201,6 +204,9 @@ InitialConditions make_initial_conditions(const Scene& scene) {
           constants.id.push_back(static_cast<std::int64_t>(constants.id.size()));
         }
   }
+
+  // Fields given as expressions (expressions.hpp), before anything that reads ρ, E or u.
+  apply_region_expressions(scene, ic_eos, region_of, pos, vel, rho, ene, constants.mass);
 
   InitialConditions ic;
   ic.spacing = dx;

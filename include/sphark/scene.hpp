@@ -13,6 +13,7 @@
 #include "sphark/eos.hpp"
 #include "sphark/external_force.hpp"
 #include "sphark/kernels/kernels.hpp"
+#include "sphark/user_initial.hpp"
 
 namespace sphark {
 
@@ -46,6 +47,8 @@ struct Region {
   // [[regions]] velocity_radial = v: adds v r̂ to the velocity, r̂ the unit vector from the
   // domain centre (0 at the centre); v < 0 is a radial inflow (Noh's implosion: v = −1).
   double velocity_radial = 0.0;
+  // Fields given as expressions (user_initial.hpp); `state` then holds their mean over the box.
+  RegionExpressions expressions;
 };
 
 // [blast]: energy deposited at a point (Sedov–Taylor): `energy` (total, not per mass) is added
@@ -128,6 +131,7 @@ struct Scene {
 
   std::vector<Region> regions;
   std::optional<Disk> disk;  // exactly one of regions and disk is given
+  std::optional<InitialFile> initial;  // [initial] file: instead of regions and disk
 
   GasState inflow;              // [boundary.inflow]: state of inflow sides
   bool outflow_buffer = false;  // [boundary.outflow] buffer = true: buffered outflow

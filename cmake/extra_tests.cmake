@@ -39,3 +39,11 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND CMAKE_SYSTEM_PROCESSOR MATCHES 
            COMMAND ${PROJECT_SOURCE_DIR}/tests/build/vectorised.sh ${PROJECT_BINARY_DIR}/CMakeFiles/sphark.dir/src/hydro)
   set_tests_properties(build_pair_loops_vectorised PROPERTIES LABELS "build" TIMEOUT 60)
 endif()
+
+# User initial conditions (issue 15, part 6): [initial] file and region fields as expressions.
+set(_cli_ics ${PROJECT_SOURCE_DIR}/tests/cli/cli_ics_tests.py)
+foreach(t file_roundtrip_rk2 file_roundtrip_arkode_fixed file_minimal_layout file_bad expressions_constant
+          expressions_fields expressions_bad gresho_setup)
+  add_test(NAME cli_ics_${t} COMMAND ${SPHARK_PYTHON} ${_cli_ics} $<TARGET_FILE:sphark_cli> ${PROJECT_SOURCE_DIR} ${t})
+  set_tests_properties(cli_ics_${t} PROPERTIES LABELS "cli" TIMEOUT 300)
+endforeach()

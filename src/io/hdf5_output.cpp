@@ -28,6 +28,7 @@
 #include <utility>
 
 #include "output_files.hpp"
+#include "quiet_hdf5.hpp"
 #include "xdmf.hpp"
 
 namespace sphark::io {
@@ -54,25 +55,6 @@ std::string take_hdf5_error() {
   std::replace(detail.begin(), detail.end(), '\n', ' ');
   return detail;
 }
-
-// Switches HDF5's automatic error printing off for its lifetime.
-class QuietHdf5 {
- public:
-  QuietHdf5() {
-    if (H5Eget_auto2(H5E_DEFAULT, &func_, &data_) < 0) {
-      func_ = nullptr;
-      data_ = nullptr;
-    }
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  }
-  ~QuietHdf5() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
-  QuietHdf5(const QuietHdf5&) = delete;
-  QuietHdf5& operator=(const QuietHdf5&) = delete;
-
- private:
-  H5E_auto2_t func_ = nullptr;
-  void* data_ = nullptr;
-};
 
 // Names the file in every error message.
 class Ctx {

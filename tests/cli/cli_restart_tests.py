@@ -63,14 +63,9 @@ def case_path(tmp, case):
     return path
 
 
-def fail(msg):
-    print("FAIL: " + msg, flush=True)
-    sys.exit(1)
-
-
-def run(args, cwd, timeout=240):
-    p = subprocess.run([SPHARK, "run"] + args, cwd=cwd, capture_output=True, text=True, timeout=timeout)
-    return p.returncode, p.stdout, p.stderr
+# fail() and run() ("sphark run ARGS") are cli_tests.py's: SPHARK_CLI_KEEP_GOING works here too.
+import cli_tests as base  # noqa: E402
+from cli_tests import fail, run  # noqa: E402
 
 
 def names(f):
@@ -308,4 +303,7 @@ if __name__ == "__main__":
             bitwise_test(tmp, case, method)
         else:
             globals()["test_" + NAME](tmp)
+    if base.FAILURES:  # only with SPHARK_CLI_KEEP_GOING: else fail() has exited
+        print("%s: %d failure(s)" % (NAME, len(base.FAILURES)))
+        sys.exit(1)
     print("PASS", NAME)

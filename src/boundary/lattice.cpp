@@ -22,7 +22,9 @@ void Boundary::restore(const SavedValues& saved) {
     o << v;
     return o.str();
   };
-  for (const auto& [name, value] : mine) {
+  for (const auto& entry : mine) {
+    const std::string& name = entry.first;  // not a structured binding: clang 14 cannot capture one
+    const double value = entry.second;
     const auto it = std::find_if(saved.begin(), saved.end(), [&](const auto& s) { return s.first == name; });
     if (it == saved.end()) throw std::invalid_argument(name + " is missing (the case has " + text(value) + ")");
     // Bitwise: the values are parameters the particles were made with, not results.

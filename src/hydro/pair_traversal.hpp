@@ -193,6 +193,18 @@ inline std::size_t compact(const double* xs, const double* const* X, std::size_t
 }
 #endif
 
+#if defined(SPHARK_KERNEL_AVX2) || defined(SPHARK_KERNEL_AVX512)
+// acc[0..3] += f[0..3] · g[0..3], lane by lane, in one fused multiply-add (each lane the
+// scalar loop's own acc + f·g). A function of its own rather than intrinsics in the pair loop:
+// clang compiles an OpenMP region as a function of its own, without the target attribute the
+// pragma above gives every function, and refuses vector types there; GCC inlines this.
+inline void fma4(double* acc, double f0, double f1, double f2, double f3, double g0, double g1, double g2,
+                 double g3) {
+  _mm256_storeu_pd(acc, _mm256_fmadd_pd(_mm256_setr_pd(f0, f1, f2, f3), _mm256_setr_pd(g0, g1, g2, g3),
+                                        _mm256_loadu_pd(acc)));
+}
+#endif
+
 // Compile-time features of the pair loop, chosen once from the scene (DESIGN.md principle 2).
 template <bool Viscous, bool Periodic>
 struct Features {
@@ -453,9 +465,7 @@ class Traversal final : public PairLoop {
                 for (; t0 < m; ++t0) {
                   Accumulator& aj = A[NJ[t0]];
                   const double mfp = mi * S_fp[t0];
-                  const __m256d f = _mm256_setr_pd(mfp, mfp, mi, mi);
-                  const __m256d g = _mm256_setr_pd(NDX[0][t0], NDX[1][t0], S_fvr[t0], S_fpvr[t0]);
-                  _mm256_storeu_pd(aj.a, _mm256_fmadd_pd(f, g, _mm256_loadu_pd(aj.a)));
+                  fma4(aj.a, mfp, mfp, mi, mi, NDX[0][t0], NDX[1][t0], S_fvr[t0], S_fpvr[t0]);
                   if constexpr (F::viscous) aj.mu_max = S_mu[t0] > aj.mu_max ? S_mu[t0] : aj.mu_max;
                 }
               } else if constexpr (D == 3) {  // a_x, a_y, a_z, dρ/dt together; dE/dt alone
@@ -463,9 +473,7 @@ class Traversal final : public PairLoop {
                 for (; t0 < m; ++t0) {
                   Accumulator& aj = A[NJ[t0]];
                   const double mfp = mi * S_fp[t0];
-                  const __m256d f = _mm256_setr_pd(mfp, mfp, mfp, mi);
-                  const __m256d g = _mm256_setr_pd(NDX[0][t0], NDX[1][t0], NDX[2][t0], S_fvr[t0]);
-                  _mm256_storeu_pd(aj.a, _mm256_fmadd_pd(f, g, _mm256_loadu_pd(aj.a)));
+                  fma4(aj.a, mfp, mfp, mfp, mi, NDX[0][t0], NDX[1][t0], NDX[2][t0], S_fvr[t0]);
                   aj.de += mi * S_fpvr[t0];
                   if constexpr (F::viscous) aj.mu_max = S_mu[t0] > aj.mu_max ? S_mu[t0] : aj.mu_max;
                 }

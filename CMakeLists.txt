@@ -89,6 +89,6 @@ if(SPHARK_BUILD_TESTS)
 endif()
 
 include(cmake/install.cmake)       # cmake --install: headers, library, CLI, find_package(sphark)
-include(cmake/fuzz.cmake)          # -DSPHARK_FUZZ=ON (clang): libFuzzer target fuzz_case
+include(cmake/fuzz.cmake)          # -DSPHARK_FUZZ=ON (clang): libFuzzer targets fuzz_case, fuzz_set, fuzz_h5 (tools/fuzz)
 include(cmake/extra_tests.cmake)   # CLI, restart, failure, install, ParaView tests
 include(cmake/capi_test.cmake)     # the C API's failures, from C (tests/capi/capi_errors.c)

@@ -16,25 +16,8 @@
 #include <cstdint>
 #include <string_view>
 
-#include "sphark/config.hpp"
-#include "sphark/setup.hpp"
-
-namespace {
-constexpr std::size_t max_particles = 20'000;
-}
+#include "fuzz_common.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  const std::string_view text(reinterpret_cast<const char*>(data), size);
-  sphark::Scene scene;
-  try {
-    scene = sphark::parse_scene(text, "fuzz.toml");
-  } catch (const sphark::CaseError&) {
-    return 0;
-  }
-  if (scene.particle_count > max_particles) return -1;  // -1: do not add to the corpus
-  try {
-    (void)sphark::make_initial_conditions(scene);
-  } catch (const sphark::CaseError&) {
-  }
-  return 0;
+  return sphark_fuzz::parse_and_set_up(std::string_view(reinterpret_cast<const char*>(data), size));
 }

@@ -8,41 +8,43 @@ endif()
 
 # Debian's python with h5py (the python3 first on PATH may be another one: DESIGN.md).
 set(SPHARK_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with h5py and numpy for the CLI tests")
-set(_cli ${PROJECT_SOURCE_DIR}/tests/cli/cli_tests.py)
-foreach(t bad_inputs overwrite unwritable_output sigkill restart_rk2 restart_arkode_fixed restart_arkode_adaptive
-          blowup_rk2 blowup_arkode logs plot_profiles)
-  add_test(NAME cli_${t} COMMAND ${SPHARK_PYTHON} ${_cli} $<TARGET_FILE:sphark_cli> ${PROJECT_SOURCE_DIR} ${t})
-  set_tests_properties(cli_${t} PROPERTIES LABELS "cli" TIMEOUT 300)
-endforeach()
+# One CTest test per test function of a CLI script (tests/cli/SCRIPT.py SPHARK_EXE SOURCE_DIR NAME),
+# named PREFIX_NAME, label "cli".
+function(sphark_cli_tests script prefix timeout)
+  foreach(t ${ARGN})
+    add_test(NAME ${prefix}_${t} COMMAND ${SPHARK_PYTHON} ${PROJECT_SOURCE_DIR}/tests/cli/${script}
+                                         $<TARGET_FILE:sphark_cli> ${PROJECT_SOURCE_DIR} ${t})
+    set_tests_properties(${prefix}_${t} PROPERTIES LABELS "cli" TIMEOUT ${timeout})
+  endforeach()
+endfunction()
+
+sphark_cli_tests(cli_tests.py cli 300 bad_inputs overwrite unwritable_output sigkill restart_rk2 restart_arkode_fixed
+                 restart_arkode_adaptive blowup_rk2 blowup_arkode logs plot_profiles)
 
 # How the output files are created (issue 15): full disk, -f, concurrent runs, exclusive
 # creation, paths checked before set-up, errors under -q, odd paths.
-set(_cli_output ${PROJECT_SOURCE_DIR}/tests/cli/cli_output_tests.py)
-foreach(t full_disk replace_keeps_old_until_first_snapshot concurrent_runs exclusive_creation
-          paths_checked_before_setup quiet_errors path_messages)
-  add_test(NAME cli_output_${t}
-           COMMAND ${SPHARK_PYTHON} ${_cli_output} $<TARGET_FILE:sphark_cli> ${PROJECT_SOURCE_DIR} ${t})
-  set_tests_properties(cli_output_${t} PROPERTIES LABELS "cli" TIMEOUT 300)
-endforeach()
+sphark_cli_tests(cli_output_tests.py cli_output 300 full_disk replace_keeps_old_until_first_snapshot concurrent_runs
+                 exclusive_creation paths_checked_before_setup quiet_errors path_messages)
 
-# Every command-line value of every subcommand (issue 15, tests/cli/cli_args_tests.py).
-foreach(t bad_args accepted_args out_of_memory)
-  add_test(NAME cli_args_${t} COMMAND ${SPHARK_PYTHON} ${PROJECT_SOURCE_DIR}/tests/cli/cli_args_tests.py
-                                      $<TARGET_FILE:sphark_cli> ${PROJECT_SOURCE_DIR} ${t})
-  set_tests_properties(cli_args_${t} PROPERTIES LABELS "cli" TIMEOUT 300)
-endforeach()
+# Every command-line value of every subcommand (issue 15).
+sphark_cli_tests(cli_args_tests.py cli_args 300 bad_args accepted_args out_of_memory)
 
 # Restart of every scene (issue 15): bitwise against an uninterrupted run, and bad restart points.
-set(_cli_restart ${PROJECT_SOURCE_DIR}/tests/cli/cli_restart_tests.py)
 set(_cli_restart_tests bad_point_gas bad_point_boundary)
 foreach(c wall_morris_2d wall_monaghan_2d channel_subsonic_2d reentry_2d reentry_oblique_2d wall_morris_1d wall_monaghan_1d
           channel_subsonic_1d reentry_1d sound_wave_advected_1d)
   list(APPEND _cli_restart_tests bitwise_${c}_rk2 bitwise_${c}_arkode)
 endforeach()
-foreach(t ${_cli_restart_tests})
-  add_test(NAME cli_restart_${t} COMMAND ${SPHARK_PYTHON} ${_cli_restart} $<TARGET_FILE:sphark_cli> ${PROJECT_SOURCE_DIR} ${t})
-  set_tests_properties(cli_restart_${t} PROPERTIES LABELS "cli" TIMEOUT 300)
-endforeach()
+sphark_cli_tests(cli_restart_tests.py cli_restart 300 ${_cli_restart_tests})
+
+# The case files of cases/: every one runs a few steps; the 3D shock tube against the 1D one, the
+# Sedov tools on a planted similarity profile. 600 s: the machine is shared, and the 3D runs are
+# the slow part.
+sphark_cli_tests(cli_cases_tests.py cli_cases 600 every_case_runs shock_tube_3d sedov_3d)
+
+# User initial conditions (issue 15, part 6): [initial] file and region fields as expressions.
+sphark_cli_tests(cli_ics_tests.py cli_ics 300 file_roundtrip_rk2 file_roundtrip_arkode_fixed file_minimal_layout
+                 file_bad expressions_constant expressions_fields expressions_bad gresho_setup)
 
 add_test(NAME install_consumers
          COMMAND ${PROJECT_SOURCE_DIR}/tests/install/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
@@ -68,20 +70,3 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND CMAKE_SYSTEM_PROCESSOR MATCHES 
            COMMAND ${PROJECT_SOURCE_DIR}/tests/build/vectorised.sh ${PROJECT_BINARY_DIR}/CMakeFiles/sphark.dir/src/hydro)
   set_tests_properties(build_pair_loops_vectorised PROPERTIES LABELS "build" TIMEOUT 60)
 endif()
-
-# The case files of cases/ (tests/cli/cli_cases_tests.py): every one runs a few steps; the 3D
-# shock tube against the 1D one, the Sedov tools on a planted similarity profile. 600 s: the
-# machine is shared, and the 3D runs are the slow part.
-foreach(t every_case_runs shock_tube_3d sedov_3d)
-  add_test(NAME cli_cases_${t} COMMAND ${SPHARK_PYTHON} ${PROJECT_SOURCE_DIR}/tests/cli/cli_cases_tests.py
-                                       $<TARGET_FILE:sphark_cli> ${PROJECT_SOURCE_DIR} ${t})
-  set_tests_properties(cli_cases_${t} PROPERTIES LABELS "cli" TIMEOUT 600)
-endforeach()
-
-# User initial conditions (issue 15, part 6): [initial] file and region fields as expressions.
-set(_cli_ics ${PROJECT_SOURCE_DIR}/tests/cli/cli_ics_tests.py)
-foreach(t file_roundtrip_rk2 file_roundtrip_arkode_fixed file_minimal_layout file_bad expressions_constant
-          expressions_fields expressions_bad gresho_setup)
-  add_test(NAME cli_ics_${t} COMMAND ${SPHARK_PYTHON} ${_cli_ics} $<TARGET_FILE:sphark_cli> ${PROJECT_SOURCE_DIR} ${t})
-  set_tests_properties(cli_ics_${t} PROPERTIES LABELS "cli" TIMEOUT 300)
-endforeach()

@@ -242,10 +242,16 @@ const TableSchema eos_schema{"[eos]",
                                  {.name = "sound_speed", .type = Type::number, .lo = above(0.0)},
                              }};
 
-// [sph]: the scheme's choices (kernels/kernels.hpp).
+// [sph]: the scheme's choices (kernels/kernels.hpp; scene.hpp SchemeOptions).
 const TableSchema sph_schema{"[sph]",
                              {
                                  {.name = "kernel", .type = Type::string},
+                                 {.name = "scheme", .type = Type::string},
+                                 {.name = "smoothing_length", .type = Type::string},
+                                 {.name = "conductivity", .type = Type::number, .lo = at_least(0.0), .hi = at_most(10.0)},
+                                 {.name = "viscosity_switch", .type = Type::string},
+                                 {.name = "alpha_min", .type = Type::number, .lo = at_least(0.0)},
+                                 {.name = "balsara", .type = Type::boolean},
                              }};
 
 // Tables are not required as such: a missing table reads as empty, and its required keys then report
@@ -1130,9 +1136,56 @@ void read_eos(const Reader& r, const Scope& root, Scene& scene) {
                  "only for eos.kind = \"isothermal\" (the ideal gas has c = sqrt(gamma p / rho))");
 }
 
+constexpr std::array scheme_names{Named<int>{"paper", 0}, Named<int>{"modern", 1}};
+constexpr std::array smoothing_names{Named<bool>{"constant", false}, Named<bool>{"adaptive", true}};
+constexpr std::array switch_names{Named<bool>{"none", false}, Named<bool>{"morris_monaghan", true}};
+
+// sph.scheme = "modern" sets every part (adaptive h, conductivity 1, the Morris–Monaghan switch,
+// Balsara); each part's own key, given beside it or alone, wins.
 void read_sph(const Reader& r, const Scope& root, Scene& scene) {
   const Scope s = r.table(root, "sph");
   r.choice(s, "kernel", kernel_names(), "kernel", scene.kernel);
+  int scheme = 0;
+  r.choice(s, "scheme", scheme_names, "scheme", scheme);
+  SchemeOptions& o = scene.scheme;
+  if (scheme == 1) {
+    o.adaptive_h = true;
+    o.conductivity = 1.0;
+    o.viscosity_switch = true;
+    o.balsara = true;
+  }
+  r.choice(s, "smoothing_length", smoothing_names, "smoothing length", o.adaptive_h);
+  r.number(s, "conductivity", o.conductivity);
+  r.choice(s, "viscosity_switch", switch_names, "viscosity switch", o.viscosity_switch);
+  r.number(s, "alpha_min", o.alpha_min);
+  r.boolean(s, "balsara", o.balsara);
+}
+
+// What the modern scheme does not take yet (its pair loop has no boundary particles; the disk's
+// set-up and the switch's state block are the paper scheme's), and what its parts need.
+void check_scheme(const Reader& r, const Scope& root, const Scene& scene) {
+  const SchemeOptions& o = scene.scheme;
+  if (!o.modern()) return;
+  const Scope s = r.table(root, "sph");
+  const char* key = s.get("scheme") ? "scheme" : s.get("smoothing_length") ? "smoothing_length"
+                    : s.get("conductivity")  ? "conductivity"
+                    : s.get("viscosity_switch") ? "viscosity_switch"
+                                                : "balsara";
+  const std::string what = "the modern scheme's parts (adaptive h, conductivity, viscosity switch, Balsara)";
+  for (int axis = 0; axis < scene.dimension; ++axis)
+    for (int side = 0; side < 2; ++side)
+      if (const BoundaryKindInfo& b = boundary_info(scene.boundary[axis][side]); b.needs_object)
+        r.msg().fail(s.get(key), s.path(key),
+                     what + " do not take " + quote(b.name) + " boundaries yet (boundary." +
+                         std::string(axis_names[axis]) + (side == 0 ? "_min" : "_max") +
+                         "); use \"free\" or \"periodic\", or the paper scheme");
+  if (scene.disk) r.msg().fail(s.get(key), s.path(key), what + " do not take a [disk] yet; use the paper scheme");
+  if (o.viscosity_switch && !scene.viscosity.enabled)
+    r.msg().fail(s.get(key), s.path(key), "the viscosity switch needs the viscosity (viscosity.enabled = false)");
+  if (o.viscosity_switch && !(o.alpha_min < scene.viscosity.alpha))
+    r.msg().fail(s.get("alpha_min") ? s.get("alpha_min") : s.get(key), s.path("alpha_min"),
+                 "sph.alpha_min = " + shortest(o.alpha_min) + " must be below viscosity.alpha = " +
+                     shortest(scene.viscosity.alpha) + " (the switch's alpha_max)");
 }
 
 void read_particles(const Reader& r, const Scope& root, Scene& scene) {
@@ -1284,6 +1337,7 @@ Scene read_scene(const toml::table& doc, const Messages& msg, std::string name) 
   read_perturbation(r, root, scene);
   read_integrator(r, root, scene);
   read_output(r, root, scene);
+  check_scheme(r, root, scene);
   return scene;
 }
 

@@ -94,6 +94,94 @@ void smooth_interfaces(const PhysicsParameters& p, const std::vector<double>& ma
   for (std::size_t i = 0; i < n; ++i) ene[i] = p.eos.energy(rho[i], new_prs[i]);  // (10)
 }
 
+// The modern scheme's consistent start (sph.smoothing_length = "adaptive"; modern_traversal.hpp):
+// each particle's ρ_i is set to the summation density Σ_j m_j W(r_ij, h_i) at
+// h_i = η (m_i/ρ_i)^{1/D}, that relation solved per particle by Newton–Raphson to
+// |Δh|/h < 1e-12 (safeguarded: a step at most doubles or halves h); its pressure is kept (the
+// region's, or its smoothed value), so E_i = E(ρ_i, p_i) (10). A region's raw density step is
+// then what the particles represent, and the evolved ρ of (7') starts on the summation density.
+template <int D, class K>
+void consistent_density(const PhysicsParameters& p, const std::vector<double>& mass, const std::vector<double>& pos,
+                        std::vector<double>& rho, std::vector<double>& ene) {
+  const std::size_t n = mass.size();
+  const double eta = p.eta, sigma = K::sigma();
+  auto hpow = [](double h, int k) { double v = 1.0; for (int a = 0; a < k; ++a) v *= h; return v; };
+  std::vector<double> h(n), prs(n);
+  double h_max = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    prs[i] = p.eos.pressure(rho[i], ene[i]);
+    h[i] = eta * std::pow(mass[i] / rho[i], 1.0 / D);
+    h_max = std::max(h_max, h[i]);
+  }
+  // Cells of the support at a cap on h; a particle whose h outgrows it restarts the pass with
+  // the cap doubled (the free ends of a domain: h grows by ~2^{1/D} there).
+  double cap = 2.0 * h_max;
+  for (int attempt = 0; attempt < 8; ++attempt) {
+    CellList<D> cl;
+    cl.configure(p.wraps, p.domain_min, p.domain_max, K::support * cap);
+    cl.build(pos.data(), n);
+    const auto& order = cl.order();
+    bool outgrown = false;
+    std::vector<double> h_new(n), rho_new(n);
+    for (std::size_t c = 0; c < cl.cell_count() && !outgrown; ++c) {
+      NeighbourSegment<D> seg[CellList<D>::max_segments];
+      const int nseg = cl.neighbour_segments(c, seg);
+      for (std::uint32_t k = cl.cell_begin(c); k < cl.cell_end(c) && !outgrown; ++k) {
+        const std::size_t i = order[k];
+        double hi = h[i], rs = 0.0;
+        for (int it = 0; it < 100; ++it) {
+          // ρ_sum(h) and dρ_sum/dh = Σ m_j ∂W/∂h, ∂W/∂h = −σ/h^{D+1} (D f + q f'(q)).
+          double sum = 0.0, dsum = 0.0;
+          for (int sg = 0; sg < nseg; ++sg)
+            for (std::uint32_t t = seg[sg].begin; t < seg[sg].end; ++t) {
+              double r2 = 0.0;
+              for (int d = 0; d < D; ++d) {
+                const double dx = cl.coordinate(d)[k] - cl.coordinate(d)[t] - seg[sg].shift[d];
+                r2 += dx * dx;
+              }
+              const double q = std::sqrt(r2) / hi;
+              if (!(q < K::support)) continue;
+              const double mj = mass[order[t]];
+              sum += mj * K::shape(q);
+              dsum -= mj * (D * K::shape(q) + q * q * K::shape_gradient_over_q(q));
+            }
+          sum *= sigma / hpow(hi, D);
+          dsum *= sigma / hpow(hi, D + 1);
+          const double target = mass[i] * hpow(eta / hi, D);  // ρ(h) = m (η/h)^D
+          const double f = sum - target, df = dsum + D * target / hi;
+          double next = df != 0.0 ? hi - f / df : 2.0 * hi;
+          next = std::clamp(next, 0.5 * hi, 2.0 * hi);
+          const bool done = std::abs(next - hi) < 1e-12 * hi;
+          hi = next;
+          rs = mass[i] * hpow(eta / hi, D);
+          if (done) break;
+        }
+        if (hi > cap) outgrown = true;
+        h_new[i] = hi;
+        rho_new[i] = rs;
+      }
+    }
+    if (outgrown) {
+      cap *= 2.0;
+      continue;
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      rho[i] = rho_new[i];
+      ene[i] = p.eos.energy(rho[i], prs[i]);  // (10), the set-up's pressure
+    }
+    return;
+  }
+  throw CaseError("sph.smoothing_length = \"adaptive\": the initial smoothing lengths did not settle (h > 256 x the lattice's)");
+}
+
+template <int D>
+void consistent_density(const PhysicsParameters& p, const std::vector<double>& mass, const std::vector<double>& pos,
+                        std::vector<double>& rho, std::vector<double>& ene) {
+  with_kernel<D>(p.kernel, [&](auto* k) {
+    consistent_density<D, std::remove_pointer_t<decltype(k)>>(p, mass, pos, rho, ene);
+  });
+}
+
 // [[regions]] velocity_radial, [perturbation] and [blast] (scene.hpp), after the lattice.
 void apply_initial_features(const Scene& scene, const std::vector<double>& mass, const std::vector<int>& region,
                             const std::vector<double>& pos, std::vector<double>& vel, std::vector<double>& ene) {
@@ -222,7 +310,8 @@ void check_plan(const Scene& scene, SetupPlan& plan, bool at_rest_without_force,
 
   // The densest particles' neighbours, ~ the volume of the support's ball / spacing_min^D: h is
   // the lowest density's, so a density contrast (or a huge h_factor) multiplies them.
-  const double ratio = k.support * plan.h / plan.spacing_min;
+  // (Adaptive h: every particle's h is h_factor times its own spacing.)
+  const double ratio = scene.scheme.adaptive_h ? k.support * scene.h_factor : k.support * plan.h / plan.spacing_min;
   const int D = scene.dimension;
   plan.neighbours = D == 1 ? 2.0 * ratio : D == 2 ? std::numbers::pi * ratio * ratio : 4.0 / 3.0 * std::numbers::pi * ratio * ratio * ratio;
   if (!(plan.neighbours <= max_neighbours))
@@ -423,6 +512,8 @@ PhysicsParameters physics_parameters(const Scene& scene, double h) {
   p.kernel = scene.kernel;
   p.h = h;
   p.viscosity = scene.viscosity;
+  p.scheme = scene.scheme;
+  p.eta = scene.h_factor;
   p.external = scene.external;
   for (int d = 0; d < 3; ++d) {
     // Periodic and re-entry axes: the search wraps across the seam (26).
@@ -490,6 +581,12 @@ InitialConditions make_initial_conditions(const Scene& scene) {
     if (dim == 3) smooth_interfaces<3>(p, constants.mass, region_of, pos, vel, rho, ene);
   }
   apply_initial_features(scene, constants.mass, region_of, pos, vel, ene);
+  if (scene.scheme.adaptive_h) {
+    const auto& p = ic.parameters;
+    if (dim == 1) consistent_density<1>(p, constants.mass, pos, rho, ene);
+    if (dim == 2) consistent_density<2>(p, constants.mass, pos, rho, ene);
+    if (dim == 3) consistent_density<3>(p, constants.mass, pos, rho, ene);
+  }
   ic.constants = std::move(constants);
   ic.state.reserve(pos.size() + vel.size() + rho.size() + ene.size());
   for (auto* block : {&pos, &vel, &rho, &ene}) ic.state.insert(ic.state.end(), block->begin(), block->end());

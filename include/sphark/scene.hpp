@@ -91,6 +91,27 @@ struct Viscosity {
   double epsilon = 0.01;
 };
 
+// [sph]: the parts of the "modern" scheme (docs/cases.md "Schemes"), each settable alone. All
+// off is the paper's scheme (constant h, constant α, no conductivity), the default, whose
+// results do not depend on anything here.
+struct SchemeOptions {
+  // h_i = η (m_i/ρ_i)^{1/D} with η = particles.h_factor, and the grad-h terms Ω_i
+  // (Springel & Hernquist 2002; Price 2012); false: the paper's constant h.
+  bool adaptive_h = false;
+  // Artificial conductivity in the energy equation (Price 2008), its coefficient α_u (0: none),
+  // with the signal speed v_u = sqrt(|p_i − p_j| / ρ̄_ij).
+  double conductivity = 0.0;
+  // Morris & Monaghan (1997) viscosity switch: α_i in the ODE state, dα_i/dt =
+  // −(α_i − α_min) σ c_i / h_i + max(−∇·u_i, 0)(α_max − α_i), α_max = viscosity.alpha.
+  bool viscosity_switch = false;
+  double alpha_min = 0.1;  // the switch's floor
+  double decay = 0.1;      // σ: α decays over h/(σ c), ~10 smoothing lengths of sound travel
+  // Balsara (1995) factor f_i = |∇·u| / (|∇·u| + |∇×u| + 1e-4 c_i/h_i) on α (shear flows).
+  bool balsara = false;
+  // Anything beyond the paper's scheme: the modern pair loop (src/hydro/modern_traversal.hpp).
+  bool modern() const { return adaptive_h || conductivity > 0.0 || viscosity_switch || balsara; }
+};
+
 enum class IntegratorMethod { rk2, arkode, cvode };  // cvode: CVODE Adams, fixed-point iteration
 enum class StepMode { fixed, adaptive };
 
@@ -123,6 +144,8 @@ struct Scene {
   double eos_sound_speed = 0.0;
   // [sph] kernel: the smoothing kernel (kernels/kernels.hpp); the cubic spline (6) by default.
   KernelKind kernel = KernelKind::cubic_spline;
+  // [sph] scheme and its parts: the paper's scheme by default.
+  SchemeOptions scheme;
 
   std::array<double, 3> domain_min{0.0, 0.0, 0.0};
   std::array<double, 3> domain_max{0.0, 0.0, 0.0};

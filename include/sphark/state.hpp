@@ -6,6 +6,8 @@
 //   energy      n     specific internal energy E
 //   wall density  n_wall   of the Morris wall particles (their ρ and E evolve by (7)–(8);
 //   wall energy   n_wall   their positions never change and live outside the state)
+//   alpha         n_alpha  the viscosity switch's α_i of the moving particles (sph.viscosity_switch:
+//                          n_alpha = n; else 0, and the state is the paper scheme's)
 // n counts the particles that move (gas, and the inflow and outflow-buffer particles of flow
 // boundaries). StateLayout is the only code that knows these offsets; everything else reads
 // and writes the state through a StateView.
@@ -23,14 +25,16 @@ struct StateLayout {
   int dimension = 1;
   std::size_t n = 0;       // moving particles
   std::size_t n_wall = 0;  // Morris wall particles (ρ, E only)
+  std::size_t n_alpha = 0;  // 0, or n with the viscosity switch
 
-  std::size_t size() const { return 2 * dim() * n + 2 * n + 2 * n_wall; }
+  std::size_t size() const { return 2 * dim() * n + 2 * n + 2 * n_wall + n_alpha; }
   std::size_t position() const { return 0; }
   std::size_t velocity() const { return dim() * n; }
   std::size_t density() const { return 2 * dim() * n; }
   std::size_t energy() const { return 2 * dim() * n + n; }
   std::size_t wall_density() const { return 2 * dim() * n + 2 * n; }
   std::size_t wall_energy() const { return 2 * dim() * n + 2 * n + n_wall; }
+  std::size_t alpha() const { return 2 * dim() * n + 2 * n + 2 * n_wall; }
 
   bool operator==(const StateLayout&) const = default;
 
@@ -69,6 +73,9 @@ class BasicStateView {
   // Morris wall particle k (0 ≤ k < wall_count()).
   T& wall_rho(std::size_t k) const { return y_[l_.wall_density() + k]; }
   T& wall_e(std::size_t k) const { return y_[l_.wall_energy() + k]; }
+  // The switch's α of particle i (0 ≤ i < alpha_count(): with the viscosity switch only).
+  std::size_t alpha_count() const { return l_.n_alpha; }
+  T& alpha(std::size_t i) const { return y_[l_.alpha() + i]; }
 
   // Whole blocks.
   std::span<T> positions() const { return {y_ + l_.position(), D() * l_.n}; }
@@ -77,6 +84,7 @@ class BasicStateView {
   std::span<T> energies() const { return {y_ + l_.energy(), l_.n}; }
   std::span<T> wall_densities() const { return {y_ + l_.wall_density(), l_.n_wall}; }
   std::span<T> wall_energies() const { return {y_ + l_.wall_energy(), l_.n_wall}; }
+  std::span<T> alphas() const { return {y_ + l_.alpha(), l_.n_alpha}; }
   std::span<T> all() const { return {y_, l_.size()}; }
   // Positions and velocities as D × n matrices (column i: particle i), ρ and E as vectors.
   Points position_matrix() const { return Points(y_ + l_.position(), l_.dimension, static_cast<Eigen::Index>(l_.n)); }

@@ -14,7 +14,13 @@ std::unique_ptr<SphSystem> make_scene_system(const Scene& scene, InitialConditio
     for (int side = 0; side < 2; ++side)
       if (boundary_info(scene.boundary[a][side]).needs_object)
         boundaries.push_back(boundary::make_boundary(scene.boundary[a][side], shared, a, side));
-  if (boundaries.empty()) return make_system(ic.parameters, ic.constants);
+  if (boundaries.empty()) {
+    auto system = make_system(ic.parameters, ic.constants);
+    // The viscosity switch's α block (state.hpp), started at α_max: the paper scheme's viscosity
+    // until the switch has seen the flow (it decays within ~h/(σ c) where nothing compresses).
+    ic.state.resize(system->layout().size(), ic.parameters.viscosity.alpha);
+    return system;
+  }
 
   // The gas of the set-up, then each side's particles in axis and side order (ids continue
   // after the gas's).

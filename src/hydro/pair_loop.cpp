@@ -33,6 +33,7 @@ std::unique_ptr<PairLoop> make_pair_loop(const PhysicsParameters& p) {
   if (!(p.h > 0.0)) throw std::invalid_argument("make_pair_loop: smoothing length h must be > 0");
   const std::string isa = pair_loop_isa();
   return with_kernel_template(p.kernel, [&]<template <int> class Kernel>() {
+    if (p.scheme.modern()) return modern::make<Kernel>(p);
     if (isa == "avx512") return avx512::make<Kernel>(p);
     if (isa == "avx2") return avx2::make<Kernel>(p);
     return baseline::make<Kernel>(p);

@@ -24,6 +24,8 @@ struct PairInput {
   // The state's particles (index n_halo … n_halo + n − 1), in the state's blocks.
   std::size_t n = 0;
   const double *position = nullptr, *velocity = nullptr, *density = nullptr, *energy = nullptr, *mass = nullptr;
+  // The viscosity switch's α of the state's particles (modern scheme; null: viscosity.alpha).
+  const double* alpha = nullptr;
   // Per index (halo first): which of (23) and (24) the particle's state bounds; null: all, both.
   const std::uint8_t* limit_mask = nullptr;
 };
@@ -32,6 +34,8 @@ struct PairOutput {
   // Derivatives of the state's particles, in the state's blocks: dr/dt = u, du/dt (9) with the
   // external forces, dρ/dt (7), dE/dt (8).
   double *dposition = nullptr, *dvelocity = nullptr, *ddensity = nullptr, *denergy = nullptr;
+  // dα/dt of the viscosity switch (modern scheme with sph.viscosity_switch; else null).
+  double* dalpha = nullptr;
   // dρ/dt and dE/dt of the halo particles (null: not wanted).
   double *halo_ddensity = nullptr, *halo_denergy = nullptr;
   StepLimits limits;  // (23)–(24) over the particles the mask selects
@@ -62,6 +66,11 @@ template <template <int> class Kernel>
 std::unique_ptr<PairLoop> make(const PhysicsParameters& params);
 }
 namespace avx512 {
+template <template <int> class Kernel>
+std::unique_ptr<PairLoop> make(const PhysicsParameters& params);
+}
+// The modern scheme's pair sums (modern_traversal.hpp; modern_loop_KERNEL.cpp), portable code.
+namespace modern {
 template <template <int> class Kernel>
 std::unique_ptr<PairLoop> make(const PhysicsParameters& params);
 }

@@ -40,6 +40,9 @@ SphSystem::SphSystem(PhysicsParameters params, ParticleConstants constants, Stat
   for (std::size_t k = 0; k < halo_.size(); ++k)
     if (halo_.kind[k] == ParticleKind::morris) morris_halo_.push_back(k);
   layout_.n_wall = morris_halo_.size();
+  layout_.n_alpha = params_.scheme.viscosity_switch ? layout_.n : 0;
+  if (params_.scheme.modern() && halo_.size() != 0)
+    throw std::invalid_argument("SphSystem: the modern scheme (sph.scheme) does not take wall particles yet");
   halo_drho_.assign(halo_.size(), 0.0);
   halo_dene_.assign(halo_.size(), 0.0);
   pairs_ = hydro::make_pair_loop(params_);
@@ -79,6 +82,7 @@ void SphSystem::set_particles(ParticleConstants c) {
   if (c.mass.size() != c.id.size()) throw std::invalid_argument("set_particles: mass and id arrays differ in length");
   particles_ = std::move(c);
   layout_.n = particles_.mass.size();
+  layout_.n_alpha = params_.scheme.viscosity_switch ? layout_.n : 0;
 }
 
 RhsTimings SphSystem::timings() const {
@@ -128,6 +132,13 @@ int SphSystem::check_state(double t, const double* y) {
     }
 #pragma omp for simd reduction(+ : zero) schedule(static)
     for (std::size_t i = 0; i < nd; ++i) zero += 0.0 * pos[i] + 0.0 * vel[i];
+  }
+  // The switch's α: finite and ≥ 0 (it relaxes towards α_min > 0 and grows towards α_max).
+  for (std::size_t i = 0; i < layout_.n_alpha; ++i) {
+    const double a = v.alpha(i);
+    if (a >= 0.0 && std::isfinite(a)) continue;
+    failure_ = RhsFailure{t, particles_.id[i], "viscosity switch alpha " + std::to_string(a) + " (must be finite and >= 0)"};
+    return 1;
   }
   if (min_rho > 0.0 && min_e >= 0.0 && zero == 0.0) return 0;
   // Some particle is bad: the lowest index, and why.
@@ -180,6 +191,7 @@ int SphSystem::evaluate(double t, const double* y, double* ydot) {
   in.energy = v.energies().data();
   in.mass = particles_.mass.data();
   in.limit_mask = limit_mask_.empty() ? nullptr : limit_mask_.data();
+  in.alpha = layout_.n_alpha ? v.alphas().data() : nullptr;
   hydro::PairOutput out;
   out.dposition = dv.positions().data();
   out.dvelocity = dv.velocities().data();
@@ -187,6 +199,7 @@ int SphSystem::evaluate(double t, const double* y, double* ydot) {
   out.denergy = dv.energies().data();
   out.halo_ddensity = halo_drho_.data();
   out.halo_denergy = halo_dene_.data();
+  out.dalpha = layout_.n_alpha ? dv.alphas().data() : nullptr;
   pairs_->evaluate(in, out, threads_);
   limits = out.limits;
 
@@ -358,6 +371,7 @@ void SphSystem::rebuild(const std::vector<boundary::ParticleRecord>& ps) {
     if (ps[i].owner >= 0) owned_[static_cast<std::size_t>(ps[i].owner)].push_back(i);
   }
   layout_.n = ps.size();
+  layout_.n_alpha = params_.scheme.viscosity_switch ? layout_.n : 0;
   update_limit_mask();
 }
 

@@ -44,11 +44,15 @@ struct PhysicsParameters {
   KernelKind kernel = KernelKind::cubic_spline;  // (6) by default
   double h = 0.0;                              // the constant smoothing length
   Viscosity viscosity;                         // (11)–(12)
+  SchemeOptions scheme;                        // beyond the paper's scheme (scene.hpp)
   // Axes across which the neighbour search wraps (26): periodic and re-entry sides.
   std::array<bool, 3> wraps{false, false, false};
   std::array<double, 3> domain_min{}, domain_max{};
   ExternalForce external;  // none unless the case asks
+  // The paper's constant h; with scheme.adaptive_h the initial h of the lattice (h_factor × its
+  // largest spacing), and h_i = eta (m_i/ρ_i)^{1/D} per particle in the Rhs.
   double support_radius() const { return kernel_info(kernel).support * h; }
+  double eta = 1.3;  // particles.h_factor
 };
 
 // Per-particle constants of the state's particles (not part of the ODE state).

@@ -67,6 +67,13 @@ RhsResult run_rhs(const RhsCase& c) {
   p.kernel = c.kernel;
   p.h = c.h_factor * dx;
   p.viscosity.enabled = c.viscosity;
+  if (c.modern) {
+    p.scheme.adaptive_h = true;
+    p.scheme.conductivity = 1.0;
+    p.scheme.viscosity_switch = c.viscosity;
+    p.scheme.balsara = true;
+    p.eta = c.h_factor;
+  }
   if (c.external) {
     p.external.uniform_enabled = true;
     p.external.uniform = {0.1, 0.1, 0.1};
@@ -79,8 +86,9 @@ RhsResult run_rhs(const RhsCase& c) {
   ParticleConstants pc;
   pc.mass.assign(n, std::pow(dx, D));
   pc.id.resize(n);
-  const StateLayout l{D, n, 0};
-  std::vector<double> y(l.size()), ydot(l.size());
+  StateLayout l{D, n, 0};
+  l.n_alpha = p.scheme.viscosity_switch ? n : 0;
+  std::vector<double> y(l.size(), 1.0), ydot(l.size());  // α = 1 (viscosity.alpha) with the switch
   const StateView v(y.data(), l);
   std::mt19937_64 rng(2024);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
@@ -140,7 +148,7 @@ RhsResult run_rhs(const RhsCase& c) {
 std::string csv_header() {
   return "label,dimension,kernel,particles,threads,viscosity,periodic,external,h_factor,mean_neighbours,median_s,"
          "ns_per_particle,pairs_per_s,pairs_per_s_per_core,build_fraction,pair_fraction,scatter_fraction,"
-         "peak_rss_bytes_per_particle,relative_to_lean,repeats,isa";
+         "peak_rss_bytes_per_particle,relative_to_lean,repeats,isa,scheme";
 }
 
 std::string csv_row(const RhsResult& r) {
@@ -150,7 +158,7 @@ std::string csv_row(const RhsResult& r) {
     << ',' << r.config.h_factor << ',' << r.mean_neighbours << ',' << r.median_seconds << ',' << r.ns_per_particle << ','
     << r.pairs_per_second << ',' << r.pairs_per_second / r.config.threads << ',' << r.build_fraction << ','
     << r.pair_fraction << ',' << r.scatter_fraction << ',' << r.peak_rss_per_particle << ',' << r.relative_to_lean << ','
-    << r.repeats << ',' << hydro::pair_loop_isa();
+    << r.repeats << ',' << hydro::pair_loop_isa() << ',' << (r.config.modern ? "modern" : "paper");
   return o.str();
 }
 
@@ -171,7 +179,8 @@ std::string json(const std::vector<RhsResult>& rs) {
       << ", \"scatter_fraction\": " << r.scatter_fraction
       << ", \"peak_rss_bytes_per_particle\": " << r.peak_rss_per_particle
       << ", \"relative_to_lean\": " << r.relative_to_lean
-      << ", \"repeats\": " << r.repeats << ", \"isa\": \"" << hydro::pair_loop_isa() << "\"}" << (i + 1 < rs.size() ? "," : "") << "\n";
+      << ", \"repeats\": " << r.repeats << ", \"isa\": \"" << hydro::pair_loop_isa() << "\", \"scheme\": \""
+      << (r.config.modern ? "modern" : "paper") << "\"}" << (i + 1 < rs.size() ? "," : "") << "\n";
   }
   o << "]\n";
   return o.str();

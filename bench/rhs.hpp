@@ -22,6 +22,7 @@ struct RhsCase {
   bool periodic = false;  // all axes periodic (the lattice fills the box)
   bool external = false;  // a uniform external acceleration (0.1 along every axis)
   int repeats = 0;        // 0: enough for ~1 s of timing, at least 5
+  bool modern = false;    // sph.scheme = "modern" (every part on), else the paper's scheme
   std::string label = "default";  // the feature set, for `--features` ("lean", "+viscosity", …)
 };
 

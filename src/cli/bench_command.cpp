@@ -43,7 +43,7 @@ std::vector<sb::RhsCase> feature_cases(const sb::RhsCase& base) {
 
 int bench_rhs_command(const std::vector<int>& dims, const std::vector<double>& counts, std::vector<int> threads,
                       const std::vector<KernelKind>& kernels, double h_factor, bool features, bool large, int repeats,
-                      const OutputFiles& files) {
+                      const std::vector<std::string>& schemes, const OutputFiles& files) {
   std::vector<sb::RhsResult> results;
   std::cout << sb::csv_header() << "\n";
   if (threads.empty()) threads = {1, 2};
@@ -52,6 +52,7 @@ int bench_rhs_command(const std::vector<int>& dims, const std::vector<double>& c
     if (large && d == 2) ns.push_back(1e7);
     for (double n : ns)
       for (KernelKind k : kernels)
+      for (const std::string& scheme : schemes)
       for (int t : threads) {
         sb::RhsCase c;
         c.dimension = d;
@@ -60,6 +61,7 @@ int bench_rhs_command(const std::vector<int>& dims, const std::vector<double>& c
         c.repeats = repeats;
         c.kernel = k;
         c.h_factor = h_factor;
+        c.modern = scheme == "modern";
         const std::vector<sb::RhsCase> cases = features ? feature_cases(c) : std::vector<sb::RhsCase>{c};
         double lean_seconds = 0.0;
         for (const auto& cc : cases) {
@@ -82,6 +84,7 @@ Command add_bench_rhs(CLI::App& bench) {
     std::vector<int> dims{1, 2, 3}, threads;
     std::vector<double> counts{1e3, 1e4, 1e5, 1e6};
     std::vector<std::string> kernels{"cubic_spline"};
+    std::vector<std::string> schemes{"paper"};
     double h_factor = 1.3;
     bool features = false, large = false;
     int repeats = 0;
@@ -100,6 +103,8 @@ Command add_bench_rhs(CLI::App& bench) {
   std::vector<std::string> kernel_names;
   for (const auto& k : kernel_kinds) kernel_names.emplace_back(k.name);
   brhs->add_option("--kernels", o->kernels, "Kernels (default cubic_spline)")->check(one_of(kernel_names));
+  brhs->add_option("--schemes", o->schemes, "SPH schemes: paper (default), modern (sph.scheme = \"modern\")")
+      ->check(one_of({"paper", "modern"}));
   // Below 0.5 the cell list would hold many empty cells per particle; above 10 a 3D particle has
   // tens of thousands of neighbours.
   brhs->add_option("--h-factor", o->h_factor, "h / lattice spacing (default 1.3)")->check(real_number(0.5, 10, false));
@@ -119,7 +124,7 @@ Command add_bench_rhs(CLI::App& bench) {
                           return k.name == name;
                         })->kind);
     return bench_rhs_command(o->dims, o->counts, o->threads, kernels, o->h_factor, o->features, o->large, o->repeats,
-                             o->files);
+                             o->schemes, o->files);
   };
 }
 

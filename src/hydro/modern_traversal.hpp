@@ -38,6 +38,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <stdexcept>
@@ -76,10 +77,10 @@ class ModernTraversal final : public PairLoop {
     const std::size_t n = in.n;
     const int nthreads = n < 4096 ? 1 : threads > 0 ? threads : omp_get_max_threads();
     const auto t0 = Clock::now();
+    h_max_ = largest_h(in, nthreads);
+    cells_.configure(params_.wraps, params_.domain_min, params_.domain_max, Kernel::support * h_max_);
+    cells_.build(in.position, n, nthreads, /*store_coordinates=*/true);
     gather(in, nthreads);
-    std::array<bool, 3> wraps = params_.wraps;
-    cells_.configure(wraps, params_.domain_min, params_.domain_max, Kernel::support * h_max_);
-    cells_.build(x_.data(), n, nthreads, /*store_coordinates=*/true);
     const auto t1 = Clock::now();
     first_pass(nthreads);
     second_pass(nthreads);
@@ -96,6 +97,7 @@ class ModernTraversal final : public PairLoop {
   struct Fields {
     double v[D];
     double m, rho, e, p, c, h, alpha;
+    double inv_h, gnorm, dnorm;  // 1/h, σ/h^{D+2}, σ/h^{D+1}
     double pr2;      // p/(Ω ρ²) after the first pass (p/ρ² before)
     double f = 1.0;  // Balsara factor
   };
@@ -103,25 +105,46 @@ class ModernTraversal final : public PairLoop {
     double a[D];
     double de, drho, mu_max;
   };
+  // One neighbour of a particle (collect()).
+  struct Pair {
+    double dx[D];  // r_ij
+    double r, Fi, Fj;
+    std::uint32_t j;
+  };
 
+  // The largest h of the state (the cell size is the support of it).
+  double largest_h(const PairInput& in, int nthreads) const {
+    const std::size_t n = in.n;
+    double h_max = 0.0;
+    if (!params_.scheme.adaptive_h) {
+      h_max = params_.h;
+    } else {
+      const double eta = params_.eta;
+#pragma omp parallel for num_threads(nthreads) reduction(max : h_max) schedule(static)
+      for (std::size_t i = 0; i < n; ++i) h_max = std::max(h_max, smoothing_length<D>(eta, in.mass[i], in.density[i]));
+    }
+    if (!(h_max > 0.0) || !std::isfinite(h_max))
+      throw std::invalid_argument("modern scheme: the largest smoothing length is " + std::to_string(h_max));
+    return h_max;
+  }
+
+  // Every per-particle array below is in cell order (index k; order()[k] is the state's index):
+  // the neighbours of a cell are then contiguous in memory.
   void gather(const PairInput& in, int nthreads) {
     const std::size_t n = in.n;
     f_.resize(n);
-    x_.resize(n * D);
     s_.resize(n);
     omega_.resize(n);
     divv_.resize(n);
     const EquationOfState eos = params_.eos;
     const bool adaptive = params_.scheme.adaptive_h;
     const double eta = params_.eta, h0 = params_.h, alpha0 = alpha_max_;
-    double h_max = 0.0;
-#pragma omp parallel for num_threads(nthreads) reduction(max : h_max) schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      Fields& q = f_[i];
-      for (int d = 0; d < D; ++d) {
-        q.v[d] = in.velocity[i * D + d];
-        x_[i * D + d] = in.position[i * D + d];
-      }
+    const auto& order = cells_.order();
+#pragma omp parallel for num_threads(nthreads) schedule(static)
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t i = order[k];
+      Fields& q = f_[k];
+      for (int d = 0; d < D; ++d) q.v[d] = in.velocity[i * D + d];
       q.m = in.mass[i];
       q.rho = in.density[i];
       q.e = in.energy[i];
@@ -129,54 +152,55 @@ class ModernTraversal final : public PairLoop {
       q.c = eos.sound_speed_of(q.rho, q.p);
       q.h = adaptive ? smoothing_length<D>(eta, q.m, q.rho) : h0;
       q.alpha = in.alpha ? in.alpha[i] : alpha0;
+      q.inv_h = 1.0 / q.h;
+      q.dnorm = Kernel::sigma() / power(q.h, D + 1);
+      q.gnorm = q.dnorm * q.inv_h;
       q.pr2 = q.p / (q.rho * q.rho);
       q.f = 1.0;
-      h_max = std::max(h_max, q.h);
     }
-    if (!(h_max > 0.0) || !std::isfinite(h_max))
-      throw std::invalid_argument("modern scheme: the largest smoothing length is " + std::to_string(h_max));
-    h_max_ = h_max;
   }
 
-  // Calls body(i, j, r2, dx) for every neighbour j ≠ i of particle i (cell order k) within
-  // support × max(h_i, h_j), in a fixed order (the cell list's).
-  template <class Body>
-  void for_neighbours(std::size_t k, Body&& body) const {
-    const auto& order = cells_.order();
-    const std::size_t i = order[k];
-    const double hi = f_[i].h;
-    std::size_t c = cell_of(k);
+  // The neighbours j ≠ i of particle i (cell order k) within support × max(h_i, h_j), in the
+  // cell list's order, appended to `list` with r_ij, the kernel factors F(r, h_i), F(r, h_j) and
+  // i's ∂W/∂h: pass 1 builds them, pass 2 reads them (one candidate scan per evaluation).
+  void collect(std::size_t k, std::vector<Pair>& list) const {
+    const double hi = f_[k].h;
     NeighbourSegment<D> seg[CellList<D>::max_segments];
-    const int nseg = cells_.neighbour_segments(c, seg);
+    const int nseg = cells_.neighbour_segments(cell_index_[k], seg);
     double xi[D];
     for (int d = 0; d < D; ++d) xi[d] = cells_.coordinate(d)[k];
     for (int s = 0; s < nseg; ++s)
       for (std::uint32_t t = seg[s].begin; t < seg[s].end; ++t) {
         if (t == k) continue;
-        const std::size_t j = order[t];
-        double dx[D], r2 = 0.0;
+        const std::size_t j = t;
+        Pair q;
+        double r2 = 0.0;
         for (int d = 0; d < D; ++d) {
-          dx[d] = xi[d] - (cells_.coordinate(d)[t] + (Periodic ? seg[s].shift[d] : 0.0));
-          r2 += dx[d] * dx[d];
+          q.dx[d] = xi[d] - (cells_.coordinate(d)[t] + (Periodic ? seg[s].shift[d] : 0.0));
+          r2 += q.dx[d] * q.dx[d];
         }
-        const double reach = Kernel::support * std::max(hi, f_[j].h);
-        if (r2 < reach * reach) body(i, j, r2, dx);
+        const double hj = f_[j].h;
+        const double reach = Kernel::support * std::max(hi, hj);
+        if (!(r2 < reach * reach)) continue;
+        q.j = static_cast<std::uint32_t>(j);
+        q.r = std::sqrt(r2);
+        q.Fi = grad_factor(q.r, f_[k]);
+        q.Fj = grad_factor(q.r, f_[j]);
+        list.push_back(q);
       }
   }
 
-  std::size_t cell_of(std::size_t k) const { return cell_index_[k]; }
-
   // ∂W/∂h = −(σ/h^{D+1}) (D f(q) + q f'(q)) and F = (1/r) dW/dr = (σ/h^{D+2}) f'(q)/q at q = r/h
-  // (0 beyond the support).
-  static double dw_dh(double r, double h) {
-    const double q = r / h;
+  // of particle p (0 beyond the support).
+  static double dw_dh(double r, const Fields& p) {
+    const double q = r * p.inv_h;
     if (!(q < Kernel::support)) return 0.0;
-    return -Kernel::sigma() / power(h, D + 1) * (D * Kernel::shape(q) + q * q * Kernel::shape_gradient_over_q(q));
+    return -p.dnorm * (D * Kernel::shape(q) + q * q * Kernel::shape_gradient_over_q(q));
   }
-  static double grad_factor(double r, double h) {
-    const double q = r / h;
+  static double grad_factor(double r, const Fields& p) {
+    const double q = r * p.inv_h;
     if (!(q < Kernel::support)) return 0.0;
-    return Kernel::sigma() / power(h, D + 2) * Kernel::shape_gradient_over_q(q);
+    return p.gnorm * Kernel::shape_gradient_over_q(q);
   }
   static double power(double h, int k) {
     double v = 1.0;
@@ -184,106 +208,124 @@ class ModernTraversal final : public PairLoop {
     return v;
   }
 
-  // Pass 1: Ω_i (grad-h), ∇·u_i and, for Balsara, |∇×u_i|, per particle.
+  // Pass 1: the neighbour lists, Ω_i (grad-h), ∇·u_i and, for Balsara, |∇×u_i|, per particle.
+  // Static chunks of the cell order, one per thread: thread t's lists in lists_[t], particle k's
+  // in its thread's (the order of each sum is that of the
+  // list, whatever the thread count). Particle k's list is [list_begin_[k], list_end_[k]).
   void first_pass(int nthreads) {
     const std::size_t n = f_.size();
     cell_index_.resize(n);
     for (std::size_t c = 0; c < cells_.cell_count(); ++c)
       for (std::uint32_t k = cells_.cell_begin(c); k < cells_.cell_end(c); ++k) cell_index_[k] = c;
     const bool adaptive = params_.scheme.adaptive_h, balsara = params_.scheme.balsara && D > 1;
-    const auto& order = cells_.order();
-#pragma omp parallel for num_threads(nthreads) schedule(dynamic, 256)
-    for (std::size_t k = 0; k < n; ++k) {
-      const std::size_t i = order[k];
-      const Fields& pi = f_[i];
-      // Self term of Σ m_j ∂W_ij/∂h_i: q = 0, −D σ f(0) / h^{D+1}.
-      double dwdh = adaptive ? pi.m * dw_dh(0.0, pi.h) : 0.0;
-      double div = 0.0;  // Σ m_j F_i u_ij·r_ij
-      double curl[3] = {0.0, 0.0, 0.0};
-      for_neighbours(k, [&](std::size_t, std::size_t j, double r2, const double* dx) {
-        const Fields& pj = f_[j];
-        const double r = std::sqrt(r2);
-        const double Fi = grad_factor(r, pi.h);
-        double vij[D], vr = 0.0;
-        for (int d = 0; d < D; ++d) {
-          vij[d] = pi.v[d] - pj.v[d];
-          vr += vij[d] * dx[d];
-        }
-        div += pj.m * Fi * vr;
-        if (adaptive) dwdh += pj.m * dw_dh(r, pi.h);
-        if constexpr (D == 2) {
-          if (balsara) curl[2] += pj.m * Fi * (vij[0] * dx[1] - vij[1] * dx[0]);
-        } else if constexpr (D == 3) {
-          if (balsara) {
-            curl[0] += pj.m * Fi * (vij[1] * dx[2] - vij[2] * dx[1]);
-            curl[1] += pj.m * Fi * (vij[2] * dx[0] - vij[0] * dx[2]);
-            curl[2] += pj.m * Fi * (vij[0] * dx[1] - vij[1] * dx[0]);
+    if (lists_.size() < static_cast<std::size_t>(nthreads)) lists_.resize(nthreads);
+    list_begin_.resize(n);
+    list_end_.resize(n);
+    chunk_.assign(nthreads + 1, n);
+    for (int t = 0; t <= nthreads; ++t) chunk_[t] = n * std::size_t(t) / std::size_t(nthreads);
+#pragma omp parallel num_threads(nthreads)
+    {
+      const int t = omp_get_thread_num();
+      std::vector<Pair>& list = lists_[t];
+      list.clear();
+      for (std::size_t k = chunk_[t]; k < chunk_[t + 1]; ++k) {
+        const std::size_t i = k;
+        const Fields& pi = f_[i];
+        list_begin_[k] = list.size();
+        collect(k, list);
+        list_end_[k] = list.size();
+        // Self term of Σ m_j ∂W_ij/∂h_i: q = 0, −D σ f(0) / h^{D+1}.
+        double dwdh = adaptive ? pi.m * dw_dh(0.0, pi) : 0.0;
+        double div = 0.0;  // Σ m_j F_i u_ij·r_ij
+        double curl[3] = {0.0, 0.0, 0.0};
+        for (std::size_t q = list_begin_[k]; q < list_end_[k]; ++q) {
+          const Pair& pr = list[q];
+          const Fields& pj = f_[pr.j];
+          const double Fi = pr.Fi;
+          double vij[D], vr = 0.0;
+          for (int d = 0; d < D; ++d) {
+            vij[d] = pi.v[d] - pj.v[d];
+            vr += vij[d] * pr.dx[d];
+          }
+          div += pj.m * Fi * vr;
+          if (adaptive) dwdh += pj.m * dw_dh(pr.r, pi);
+          if constexpr (D == 2) {
+            if (balsara) curl[2] += pj.m * Fi * (vij[0] * pr.dx[1] - vij[1] * pr.dx[0]);
+          } else if constexpr (D == 3) {
+            if (balsara) {
+              curl[0] += pj.m * Fi * (vij[1] * pr.dx[2] - vij[2] * pr.dx[1]);
+              curl[1] += pj.m * Fi * (vij[2] * pr.dx[0] - vij[0] * pr.dx[2]);
+              curl[2] += pj.m * Fi * (vij[0] * pr.dx[1] - vij[1] * pr.dx[0]);
+            }
           }
         }
-      });
-      // Ω_i: floored at omega_floor. A lattice has Ω ≈ 1; an isolated particle (free
-      // boundary, vacuum around) has Ω → 1 − ρ_sum/ρ ≈ 0, where (7')–(9') would divide by ~0;
-      // the floor keeps the pair terms finite and changes no symmetry (conservation holds for
-      // any positive Ω).
-      const double omega = adaptive ? std::max(omega_floor, 1.0 + pi.h / (D * pi.rho) * dwdh) : 1.0;
-      omega_[i] = omega;
-      // dρ_i/dt (7') and ∇·u_i = −(dρ_i/dt)/ρ_i.
-      s_[i].drho = div / omega;
-      divv_[i] = -s_[i].drho / pi.rho;
-      if (balsara) {
-        const double curl_abs = std::sqrt(curl[0] * curl[0] + curl[1] * curl[1] + curl[2] * curl[2]) / (omega * pi.rho);
-        const double dv = std::abs(divv_[i]);
-        const double denom = dv + curl_abs + 1e-4 * pi.c / pi.h;
-        f_[i].f = denom > 0.0 ? dv / denom : 1.0;
+        // Ω_i: floored at omega_floor. A lattice has Ω ≈ 1; an isolated particle (free
+        // boundary, vacuum around) has Ω → 1 − ρ_sum/ρ ≈ 0, where (7')–(9') would divide by ~0;
+        // the floor keeps the pair terms finite and changes no symmetry (conservation holds for
+        // any positive Ω).
+        const double omega = adaptive ? std::max(omega_floor, 1.0 + pi.h / (D * pi.rho) * dwdh) : 1.0;
+        omega_[i] = omega;
+        // dρ_i/dt (7') and ∇·u_i = −(dρ_i/dt)/ρ_i.
+        s_[i].drho = div / omega;
+        divv_[i] = -s_[i].drho / pi.rho;
+        if (balsara) {
+          const double curl_abs = std::sqrt(curl[0] * curl[0] + curl[1] * curl[1] + curl[2] * curl[2]) / (omega * pi.rho);
+          const double dv = std::abs(divv_[i]);
+          const double denom = dv + curl_abs + 1e-4 * pi.c / pi.h;
+          f_[i].f = denom > 0.0 ? dv / denom : 1.0;
+        }
       }
     }
 #pragma omp parallel for num_threads(nthreads) schedule(static)
     for (std::size_t i = 0; i < n; ++i) f_[i].pr2 = f_[i].p / (omega_[i] * f_[i].rho * f_[i].rho);
   }
 
-  // Pass 2: the forces (9'), the energy (8') and max μ for (24).
+  // Pass 2: the forces (9'), the energy (8') and max μ for (24), over pass 1's lists (the same
+  // chunks: nthreads is the same within an evaluation).
   void second_pass(int nthreads) {
-    const std::size_t n = f_.size();
-    const auto& order = cells_.order();
     const bool viscous = params_.viscosity.enabled;
     const double eps = params_.viscosity.epsilon, bor = beta_over_alpha_, au = conductivity_;
-#pragma omp parallel for num_threads(nthreads) schedule(dynamic, 256)
-    for (std::size_t k = 0; k < n; ++k) {
-      const std::size_t i = order[k];
-      const Fields& pi = f_[i];
-      double a[D] = {};
-      double de = 0.0, mu_max = 0.0;
-      for_neighbours(k, [&](std::size_t, std::size_t j, double r2, const double* dx) {
-        const Fields& pj = f_[j];
-        const double r = std::sqrt(r2);
-        const double Fi = grad_factor(r, pi.h), Fj = grad_factor(r, pj.h);
-        const double Fbar = 0.5 * (Fi + Fj);
-        double vr = 0.0;
-        for (int d = 0; d < D; ++d) vr += (pi.v[d] - pj.v[d]) * dx[d];
-        const double rhobar = 0.5 * (pi.rho + pj.rho);
-        double Pi = 0.0;  // Π_ij (11)
-        if (viscous && vr < 0.0) {
-          const double hbar = 0.5 * (pi.h + pj.h);
-          const double mu = hbar * vr / (r2 + eps * hbar * hbar);  // (12)
-          const double aij = 0.5 * (pi.alpha * pi.f + pj.alpha * pj.f);
-          const double cbar = 0.5 * (pi.c + pj.c);
-          Pi = (-aij * cbar * mu + bor * aij * mu * mu) / rhobar;
-          mu_max = std::max(mu_max, -mu);
+#pragma omp parallel num_threads(nthreads)
+    {
+      const int t = omp_get_thread_num();
+      const std::vector<Pair>& list = lists_[t];
+      for (std::size_t k = chunk_[t]; k < chunk_[t + 1]; ++k) {
+        const std::size_t i = k;
+        const Fields& pi = f_[i];
+        double a[D] = {};
+        double de = 0.0, mu_max = 0.0;
+        for (std::size_t q = list_begin_[k]; q < list_end_[k]; ++q) {
+          const Pair& pr = list[q];
+          const Fields& pj = f_[pr.j];
+          const double r = pr.r, Fi = pr.Fi, Fj = pr.Fj;
+          const double Fbar = 0.5 * (Fi + Fj);
+          double vr = 0.0;
+          for (int d = 0; d < D; ++d) vr += (pi.v[d] - pj.v[d]) * pr.dx[d];
+          const double rhobar = 0.5 * (pi.rho + pj.rho);
+          double Pi = 0.0;  // Π_ij (11)
+          if (viscous && vr < 0.0) {
+            const double hbar = 0.5 * (pi.h + pj.h);
+            const double mu = hbar * vr / (r * r + eps * hbar * hbar);  // (12)
+            const double aij = 0.5 * (pi.alpha * pi.f + pj.alpha * pj.f);
+            const double cbar = 0.5 * (pi.c + pj.c);
+            Pi = (-aij * cbar * mu + bor * aij * mu * mu) / rhobar;
+            mu_max = std::max(mu_max, -mu);
+          }
+          // (9'): symmetric in i ↔ j (pr2 = p/(Ω ρ²)).
+          const double G = (pi.pr2 * Fi + pj.pr2 * Fj) + Pi * Fbar;
+          for (int d = 0; d < D; ++d) a[d] -= pj.m * G * pr.dx[d];
+          // (8'): the pressure work with i's own kernel, half the viscous heating, conductivity.
+          de += pj.m * (pi.pr2 * Fi * vr + 0.5 * Pi * Fbar * vr);
+          if (au > 0.0) {
+            const double vu = std::sqrt(std::abs(pi.p - pj.p) / rhobar);
+            de += pj.m * au * vu * (pi.e - pj.e) / rhobar * Fbar * r;
+          }
         }
-        // (9'): symmetric in i ↔ j (pr2 = p/(Ω ρ²)).
-        const double G = (pi.pr2 * Fi + pj.pr2 * Fj) + Pi * Fbar;
-        for (int d = 0; d < D; ++d) a[d] -= pj.m * G * dx[d];
-        // (8'): the pressure work with i's own kernel, half the viscous heating, conductivity.
-        de += pj.m * (pi.pr2 * Fi * vr + 0.5 * Pi * Fbar * vr);
-        if (au > 0.0) {
-          const double vu = std::sqrt(std::abs(pi.p - pj.p) / rhobar);
-          de += pj.m * au * vu * (pi.e - pj.e) / rhobar * Fbar * r;
-        }
-      });
-      Sums& s = s_[i];
-      for (int d = 0; d < D; ++d) s.a[d] = a[d];
-      s.de = de;
-      s.mu_max = mu_max;
+        Sums& sm = s_[i];
+        for (int d = 0; d < D; ++d) sm.a[d] = a[d];
+        sm.de = de;
+        sm.mu_max = mu_max;
+      }
     }
   }
 
@@ -295,11 +337,13 @@ class ModernTraversal final : public PairLoop {
     const std::uint8_t* mask = in.limit_mask;
     double min_force = std::numeric_limits<double>::infinity();
     double min_signal = std::numeric_limits<double>::infinity();
+    const auto& order = cells_.order();
 #pragma omp parallel for num_threads(nthreads) reduction(min : min_force, min_signal) schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      const Fields& q = f_[i];
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::size_t i = order[k];  // back to the state's order
+      const Fields& q = f_[k];
       double a[D];
-      for (int d = 0; d < D; ++d) a[d] = s_[i].a[d];
+      for (int d = 0; d < D; ++d) a[d] = s_[k].a[d];
       if (params_.external.any()) params_.external.template add<D>(in.position + i * D, a);
       double a_sq = 0.0;
       for (int d = 0; d < D; ++d) {
@@ -307,10 +351,10 @@ class ModernTraversal final : public PairLoop {
         out.dvelocity[i * D + d] = a[d];
         a_sq += a[d] * a[d];
       }
-      out.ddensity[i] = s_[i].drho;
-      out.denergy[i] = s_[i].de;
+      out.ddensity[i] = s_[k].drho;
+      out.denergy[i] = s_[k].de;
       if (sw) {
-        const double source = std::max(-divv_[i], 0.0) * (amax - q.alpha);
+        const double source = std::max(-divv_[k], 0.0) * (amax - q.alpha);
         out.dalpha[i] = -(q.alpha - amin) * sigma * q.c / q.h + source;
       }
       const std::uint8_t criteria = mask ? mask[i] : std::uint8_t{limit_both};
@@ -318,7 +362,7 @@ class ModernTraversal final : public PairLoop {
       if ((criteria & limit_force) && a_sq > 0.0) min_force = std::min(min_force, std::sqrt(q.h / std::sqrt(a_sq)));
       if (criteria & limit_signal) {
         const double al = params_.viscosity.enabled ? q.alpha : 0.0;
-        min_signal = std::min(min_signal, q.h / (q.c + 1.2 * (al * q.c + beta_ratio * al * s_[i].mu_max)));
+        min_signal = std::min(min_signal, q.h / (q.c + 1.2 * (al * q.c + beta_ratio * al * s_[k].mu_max)));
       }
     }
     return StepLimits{min_force, min_signal};
@@ -331,10 +375,11 @@ class ModernTraversal final : public PairLoop {
   double alpha_max_ = 1.0, beta_over_alpha_ = 2.0, conductivity_ = 0.0, h_max_ = 0.0;
   CellList<D> cells_;
   std::vector<Fields> f_;
-  std::vector<double> x_;
   std::vector<Sums> s_;
   std::vector<double> omega_, divv_;
   std::vector<std::size_t> cell_index_;
+  std::vector<std::vector<Pair>> lists_;               // per thread (first_pass)
+  std::vector<std::size_t> list_begin_, list_end_, chunk_;
 };
 
 template <int D, class Kernel>

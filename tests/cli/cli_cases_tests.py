@@ -41,14 +41,16 @@ def case_of(name):
         return path, tomllib.load(f)
 
 
-def short_run(path, case, tmp, out, divide=1, fraction=0.01, t_end=None):
+def short_run(path, case, tmp, out, divide=1, fraction=0.01, t_end=None, sets=()):
     """Run `path` with particles.count / divide to t_end (default: fraction x its first output
-    time); returns that end time."""
+    time) and the overrides `sets`; returns that end time."""
     if t_end is None:
         t_end = fraction * float(case["output"]["times"][0])
     count = max(int(case["particles"]["count"]) // divide, 1)
     args = ["run", path, "-f", "--threads", "1", "-o", out, "--set", "particles.count=%d" % count,
             "--set", "output.times=[%r]" % t_end]
+    for s in sets:
+        args += ["--set", s]
     code, _, err = run(args, tmp)
     if code != 0:
         fail("%s: sphark %s: exit %d: %s" % (os.path.basename(path), " ".join(args), code, err.strip()))
@@ -60,6 +62,12 @@ def last_snapshot(path):
         name = sorted(f["snapshots"], key=lambda s: (len(s), s))[-1]
         g = f["snapshots"][name]
         return int(f.attrs["dimension"]), float(g.attrs["time"]), {k: g[k][()] for k in g if isinstance(g[k], h5py.Dataset)}  # not the "boundary" group
+
+
+# Toro's Tests 1, 3 and 4 start from their raw steps, which the paper's scheme cannot run (it
+# stops within 7 steps: issue 14, measured by tools/toro_study.py, tests/cli/cli_toro_tests.py).
+# Here they run with the step smoothed, so that the rest of each case is checked.
+RAW_STEP_SMOOTHED = {name: ["particles.smooth_interfaces=true"] for name in ("toro_1", "toro_3", "toro_4")}
 
 
 # ----------------------------------------------------------------------------------------
@@ -80,7 +88,8 @@ def test_every_case_runs(tmp):
         # A quarter of a 3D count makes its set-up cheap and keeps the periodic axes at least 3
         # kernel supports wide (shock_tube_3d: 9.4 spacings across, 7.8 needed); fewer 2D
         # particles would make the strips' periodic axes too narrow (channel_2d).
-        t_end = short_run(path, case, tmp, out, divide=4 if case["dimension"] == 3 else 1)
+        t_end = short_run(path, case, tmp, out, divide=4 if case["dimension"] == 3 else 1,
+                          sets=RAW_STEP_SMOOTHED.get(name, ()))
         D, t, s = last_snapshot(out)
         if D != case["dimension"]:
             fail("%s: output dimension %d, case dimension %d" % (name, D, case["dimension"]))

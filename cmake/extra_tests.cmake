@@ -46,6 +46,10 @@ sphark_cli_tests(cli_cases_tests.py cli_cases 600 every_case_runs shock_tube_3d 
 sphark_cli_tests(cli_ics_tests.py cli_ics 300 file_roundtrip_rk2 file_roundtrip_arkode_fixed file_minimal_layout
                  file_bad expressions_constant expressions_fields expressions_bad gresho_setup)
 
+# Toro's tests (issue 14): tools/toro_study.py's measurements on small runs (finished flag, window,
+# its exact solver against `sphark compare`, the overtaking detector on altered outputs, failures).
+sphark_cli_tests(cli_toro_tests.py cli_toro 120 study overtaking failures)
+
 add_test(NAME install_consumers
          COMMAND ${PROJECT_SOURCE_DIR}/tests/install/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
                  ${SPHARK_PYTHON})

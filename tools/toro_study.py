@@ -232,8 +232,10 @@ def print_table(rows, header=True):
         "(n near)"))
     for r in rows:
         if not r["finished"]:
-            print("%-6s %6s %6s %-8s exit %d at step %s: %s" % (r["test"], r["N"], r["count"], "no", r["exit"],
-                                                                 r.get("fail_step", "?"), r.get("reason", r.get("message"))))
+            # A run that started names its step; a case refused before the run has only its message.
+            where = "exit %d at step %d: %s" % (r["exit"], r["fail_step"], r["reason"]) if "fail_step" in r else \
+                    "exit %d: %s" % (r["exit"], r["message"])
+            print("%-6s %6s %6s %-8s %s" % (r["test"], r["N"], r["count"], "no", where))
             continue
         print("%-6s %6s %6s %-8s %-10s %9s %6d %-18s %5s %9s %8s %-12s%s" % (
             r["test"], r["N"], r["count"], "yes", fmt(r["l1_rho"], ".4g"), fmt(r.get("rate"), ".2f"),
@@ -260,7 +262,10 @@ def main():
     if a.analyse:
         rows = []
         for path in a.analyse:
-            r = analyse(a.sphark, path)
+            try:
+                r = analyse(a.sphark, path)
+            except (OSError, KeyError, ValueError, RuntimeError) as e:  # not a readable shock-tube output
+                sys.exit("toro_study.py: --analyse %s: %s" % (path, e))
             r.update(test=os.path.basename(path), N="", finished=True, exit=0, settings="")
             rows.append(r)
         print_table(rows)

@@ -15,13 +15,14 @@ end time (see their comments), so a run gets particles.count = round(N x domain 
 (column "count"). --set is passed to every `sphark run` (e.g. --set sph.scheme=modern).
 
 Measured per run (the case as the output stores it, overrides applied; h = h_factor x the
-largest initial spacing, the scheme's constant h):
+largest initial spacing: the paper scheme's constant h, the nominal one of an adaptive h):
 - window: the clean region [a + 0.1, b - 0.1] cut to the waves +- 0.05, where a (b) is where the
   disturbance of the left (right) free end is at the end time: the C+ (C-) characteristic from the
-  end, integrated through the exact solution (speed u + c, resp. u - c, of the outer state until it
-  meets a wave); the window must contain every wave, else the row says so;
-- L1(rho): `sphark compare OUT --window a b` (the mean over the particles in the window); the
-  exact solver below gives the same L1 (checked on each run: column "exact ok");
+  end, integrated through the exact solution (speed u + c, resp. u - c: that of the outer state,
+  then of the waves it enters); the window must contain every wave, else the row says so;
+- L1(rho): `sphark compare OUT --window a b` (the mean over the particles in the window); this
+  tool's exact solution gives the same L1 over the same particles (checked on each run: column
+  "exact", CSV "exact_ok");
 - overtaking: the ids ordered by x at t = 0 and at the end must be the same sequence; the count of
   neighbours (in the initial order) whose order in x has reversed;
 - left star pressure: the median p of the particles in [left wave's tail + 3h, contact - 3h]

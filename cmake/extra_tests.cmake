@@ -49,6 +49,8 @@ sphark_cli_tests(cli_ics_tests.py cli_ics 300 file_roundtrip_rk2 file_roundtrip_
 # Toro's tests (issue 14): tools/toro_study.py's measurements on small runs (finished flag, window,
 # its exact solver against `sphark compare`, the overtaking detector on altered outputs, failures).
 sphark_cli_tests(cli_toro_tests.py cli_toro 120 study overtaking failures)
+# The modern scheme (issue 14) through the command: restart bitwise, refusals, the raw step.
+sphark_cli_tests(cli_modern_tests.py cli_modern 300 restart_rk2 restart_arkode_fixed restart_refusals raw_step unsupported)
 
 add_test(NAME install_consumers
          COMMAND ${PROJECT_SOURCE_DIR}/tests/install/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}

@@ -120,6 +120,10 @@ std::string physics_difference(const Scene& a, const InitialConditions& x, const
   check(p.viscosity.enabled == q.viscosity.enabled && p.viscosity.alpha == q.viscosity.alpha &&
             p.viscosity.beta == q.viscosity.beta && p.viscosity.epsilon == q.viscosity.epsilon,
         "viscosity");
+  check(p.scheme.adaptive_h == q.scheme.adaptive_h && p.scheme.conductivity == q.scheme.conductivity &&
+            p.scheme.viscosity_switch == q.scheme.viscosity_switch && p.scheme.alpha_min == q.scheme.alpha_min &&
+            p.scheme.decay == q.scheme.decay && p.scheme.balsara == q.scheme.balsara,
+        "scheme (sph.scheme and its parts)");
   check(p.wraps == q.wraps && a.boundary == b.boundary, "boundary");
   check(p.domain_min == q.domain_min && p.domain_max == q.domain_max, "domain");
   check(p.external.uniform_enabled == q.external.uniform_enabled && p.external.uniform == q.external.uniform &&
@@ -168,8 +172,13 @@ void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::sp
   const std::size_t n = gas.size();
   std::vector<double> pos(D * n), vel(D * n), rho(n), ene(n), pressure(n), mass(n);
   std::vector<std::int64_t> id(n);
+  // The modern scheme's h_i = η (m_i/ρ_i)^{1/D} (adaptive h) and α_i (the switch: state).
+  const bool adaptive = p.scheme.adaptive_h, switched = v.alpha_count() > 0;
+  std::vector<double> hs(adaptive ? n : 0), alphas(switched ? n : 0);
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t i = gas[k];
+    if (adaptive) hs[k] = p.eta * std::pow(sys.particles().mass[i] / v.rho(i), 1.0 / D);
+    if (switched) alphas[k] = v.alpha(i);
     bool wrapped = false;
     for (int d = 0; d < D; ++d) {
       double x = v.x(i, d);
@@ -205,6 +214,8 @@ void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::sp
   s.pressure = pressure;
   s.mass = mass;
   s.id = id;
+  s.smoothing_length = hs;
+  s.alpha = alphas;
   if (with_boundary) {
     const Halo& halo = sys.halo();
     for (std::size_t k = 0; k < halo.size(); ++k)
@@ -275,6 +286,7 @@ void check_restart_values(const RestartCheck& c, const io::Snapshot& s, const Sc
   c.values("density", s.density, s.id, 1, 1);
   c.values("internal_energy", s.internal_energy, s.id, 1, -1);
   c.values("mass", s.mass, s.id, 1, 1);
+  c.values("alpha", s.alpha, s.id, 1, -1);  // (the viscosity switch's; empty without it)
   if (!s.boundary) return;
   const io::BoundarySnapshot& b = *s.boundary;
   c.values("boundary/position", b.position, b.id, D, 0);
@@ -448,9 +460,15 @@ StartPoint load_restart(const Scene& scene, const std::string& file, long k) {
     if (s.size() != n || s.id != ic.constants.id || s.mass != ic.constants.mass)
       check.fail("", "holds " + std::to_string(s.size()) + " particles whose ids or masses are not those of the case's " +
                          std::to_string(n));
-    const StateLayout l{scene.dimension, n, 0};
+    const StateLayout l = sys->layout();  // with the switch's α block, if any
     r.state.resize(l.size());
     const StateView y(r.state.data(), l);
+    if (l.n_alpha) {
+      if (s.alpha.size() != n)
+        check.fail("alpha", "the viscosity switch's alpha is missing or has " + std::to_string(s.alpha.size()) +
+                                " values, expected " + std::to_string(n) + " (the case has sph.viscosity_switch)");
+      std::copy(s.alpha.begin(), s.alpha.end(), y.alphas().begin());
+    }
     const std::vector<double> x = gas_positions(check, s, scene.dimension);
     std::copy(x.begin(), x.end(), y.positions().begin());
     std::copy(s.velocity.begin(), s.velocity.end(), y.velocities().begin());

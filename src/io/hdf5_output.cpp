@@ -652,6 +652,9 @@ struct SnapshotWriter::Impl {
     write_dataset(group + "/pressure", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n}, s.pressure.data());
     write_dataset(group + "/mass", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n}, s.mass.data());
     write_dataset(group + "/id", H5T_STD_I64LE, H5T_NATIVE_INT64, {n}, s.id.data());
+    if (!s.smoothing_length.empty())
+      write_dataset(group + "/smoothing_length", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n}, s.smoothing_length.data());
+    if (!s.alpha.empty()) write_dataset(group + "/alpha", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n}, s.alpha.data());
     if (s.boundary != nullptr) write_boundary_group(group + "/boundary", *s.boundary);
 
     if (dim == 1) {  // see src/io/xdmf.cpp: 1-D geometry needs explicit y = z = 0
@@ -744,6 +747,8 @@ struct SnapshotWriter::Impl {
     check("pressure", s.pressure.size(), s.n);
     check("mass", s.mass.size(), s.n);
     check("id", s.id.size(), s.n);
+    if (!s.smoothing_length.empty()) check("smoothing_length", s.smoothing_length.size(), s.n);
+    if (!s.alpha.empty()) check("alpha", s.alpha.size(), s.n);
     if (s.boundary != nullptr) {
       const BoundarySnapshot& b = *s.boundary;
       const std::size_t m = b.id.size(), w = b.wall_id.size(), u = b.unwrapped_index.size();
@@ -1093,6 +1098,8 @@ OutputFile read_output(const std::string& path) {
       s.pressure = real("pressure", {n});
       s.mass = real("mass", {n});
       s.id = read_array<std::int64_t>(ctx, f, group + "/id", H5T_NATIVE_INT64, H5T_INTEGER, {n});
+      if (path_exists(ctx, f, group + "/smoothing_length")) s.smoothing_length = real("smoothing_length", {n});
+      if (path_exists(ctx, f, group + "/alpha")) s.alpha = real("alpha", {n});
       if (path_exists(ctx, f, group + "/boundary")) s.boundary = read_boundary_group(ctx, f, group + "/boundary", d);
       out.snapshots.push_back(std::move(s));
     }

@@ -7,8 +7,10 @@
 //   /snapshots/000000 ...  one group per snapshot, 6-digit zero-padded, in write order;
 //                          attributes time (double), step (int64); datasets
 //                          position, velocity (n x D double), density, internal_energy,
-//                          pressure, mass (n double), id (n int64). n may differ between
-//                          snapshots and may be 0.
+//                          pressure, mass (n double), id (n int64); with the modern scheme
+//                          also smoothing_length (adaptive h) and alpha (the viscosity
+//                          switch's α, part of the state). n may differ between snapshots and
+//                          may be 0.
 //   /snapshots/NNNNNN/boundary  (walls, flow boundaries, periodic axes) what a restart needs
 //                          beyond the gas: BoundarySnapshot below, docs/output.md.
 //   /diagnostics           1-D extendible chunked series, one entry per appended row:
@@ -85,6 +87,8 @@ struct SnapshotData {
   std::span<const double> position, velocity;  // n*D, particle-major: x0 y0 x1 y1 ...
   std::span<const double> density, internal_energy, pressure, mass;  // n
   std::span<const std::int64_t> id;                                   // n
+  // Written when not empty (n each): the modern scheme's per-particle h and switch α.
+  std::span<const double> smoothing_length, alpha;
   const BoundarySnapshot* boundary = nullptr;  // written as the group `boundary` when given
 };
 
@@ -151,6 +155,7 @@ struct Snapshot {
   std::vector<double> position, velocity;  // n*D, particle-major
   std::vector<double> density, internal_energy, pressure, mass;
   std::vector<std::int64_t> id;
+  std::vector<double> smoothing_length, alpha;  // empty if the snapshot has none
   std::optional<BoundarySnapshot> boundary;  // if the snapshot has the group
   std::size_t size() const { return density.size(); }
 };

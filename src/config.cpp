@@ -1141,12 +1141,16 @@ constexpr std::array smoothing_names{Named<bool>{"constant", false}, Named<bool>
 constexpr std::array switch_names{Named<bool>{"none", false}, Named<bool>{"morris_monaghan", true}};
 
 // sph.scheme = "modern" sets every part (adaptive h, conductivity 1, the Morris–Monaghan switch,
-// Balsara); each part's own key, given beside it or alone, wins.
+// Balsara) and the quintic spline; each part's own key (and sph.kernel), given beside it or
+// alone, wins.
 void read_sph(const Reader& r, const Scope& root, Scene& scene) {
   const Scope s = r.table(root, "sph");
-  r.choice(s, "kernel", kernel_names(), "kernel", scene.kernel);
   int scheme = 0;
   r.choice(s, "scheme", scheme_names, "scheme", scheme);
+  // The modern scheme's kernel: the quintic spline, whose error keeps falling with N where the
+  // cubic spline's stalls (docs/validation.md "Kernels"; Toro 1 and Gresho in "Toro's tests").
+  if (scheme == 1) scene.kernel = KernelKind::quintic_spline;
+  r.choice(s, "kernel", kernel_names(), "kernel", scene.kernel);
   SchemeOptions& o = scene.scheme;
   if (scheme == 1) {
     o.adaptive_h = true;

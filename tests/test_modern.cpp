@@ -372,6 +372,9 @@ BOOST_AUTO_TEST_CASE(scheme_keys) {
   BOOST_TEST(m.scheme.viscosity_switch);
   BOOST_TEST(m.scheme.balsara);
   BOOST_TEST(m.scheme.conductivity == 0.5);  // a part's own key wins over the preset
+  BOOST_TEST((m.kernel == KernelKind::quintic_spline));
+  const Scene mk = parse_scene(sod + "\n[sph]\nscheme = \"modern\"\nkernel = \"wendland_c4\"\n", "sod.toml", {});
+  BOOST_TEST((mk.kernel == KernelKind::wendland_c4));
   const Scene alone = parse_scene(sod, "sod.toml", {"sph.smoothing_length=\"adaptive\""});
   BOOST_TEST(alone.scheme.adaptive_h);
   BOOST_TEST(!alone.scheme.viscosity_switch);

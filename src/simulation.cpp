@@ -49,9 +49,11 @@ std::string describe_failure(const IntegrationError& e, long step_offset) {
   std::ostringstream msg;
   msg << "integration stopped at t = " << std::setprecision(10) << e.time << ", step " << step_offset + e.step << ": "
       << e.what();
-  if (e.rhs_failure)
-    msg << " (particle id " << e.rhs_failure->particle_id << ": " << e.rhs_failure->reason << " at t = "
-        << e.rhs_failure->time << ")";
+  if (e.rhs_failure) {
+    msg << " (";
+    if (e.rhs_failure->particle_id >= 0) msg << "particle id " << e.rhs_failure->particle_id << ": ";
+    msg << e.rhs_failure->reason << " at t = " << e.rhs_failure->time << ")";
+  }
   return msg.str();
 }
 

@@ -363,6 +363,18 @@ BOOST_AUTO_TEST_CASE(the_set_up_starts_on_the_summation_density) {
   BOOST_TEST(*std::min_element(v.densities().begin(), v.densities().end()) < 0.125 * 1.01);
 }
 
+// Adaptive h that has grown beyond a third of a periodic axis (the minimum-image search needs 3
+// cells): the Rhs refuses the state, unrecoverable (−1), with the reason for the message.
+BOOST_AUTO_TEST_CASE(h_beyond_a_periodic_axis_is_a_clear_failure) {
+  const Cloud c = cloud(2, 6, 3u, true, KernelKind::cubic_spline, parts(true, 0.0, false, false));
+  auto sys = make_system(c.params, c.constants);
+  std::vector<double> ydot(c.y.size());
+  BOOST_TEST(sys->evaluate(0.5, c.y.data(), ydot.data()) == -1);
+  BOOST_TEST_REQUIRE(sys->failure().has_value());
+  BOOST_TEST(sys->failure()->reason.find("periodic axis") != std::string::npos, sys->failure()->reason);
+  BOOST_TEST(sys->failure()->time == 0.5);
+}
+
 BOOST_AUTO_TEST_CASE(scheme_keys) {
   const std::string sod = sod_case_text();
   const Scene paper = parse_scene(sod, "sod.toml", {});

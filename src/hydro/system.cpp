@@ -200,7 +200,14 @@ int SphSystem::evaluate(double t, const double* y, double* ydot) {
   out.halo_ddensity = halo_drho_.data();
   out.halo_denergy = halo_dene_.data();
   out.dalpha = layout_.n_alpha ? dv.alphas().data() : nullptr;
-  pairs_->evaluate(in, out, threads_);
+  try {
+    pairs_->evaluate(in, out, threads_);
+  } catch (const std::invalid_argument& e) {
+    // A state the neighbour search cannot take (the modern scheme: h grown beyond a third of
+    // a periodic axis): unrecoverable, with the reason (no single particle is at fault).
+    failure_ = RhsFailure{t, -1, e.what()};
+    return -1;
+  }
   limits = out.limits;
 
   // The Morris particles' ρ and E evolve by (7)–(8): their sums go to the state's wall block.

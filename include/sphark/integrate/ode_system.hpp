@@ -15,7 +15,7 @@ namespace sphark {
 // Why an evaluation refused a state (for the message of a failed run).
 struct RhsFailure {
   double time = 0.0;
-  std::int64_t particle_id = -1;
+  std::int64_t particle_id = -1;  // −1: no one particle (the state as a whole)
   std::string reason;
 };
 

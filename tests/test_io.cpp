@@ -15,6 +15,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <random>
 #include <sstream>
@@ -440,6 +441,61 @@ void round_trip(int dim) {
   H5Fclose(f);
 }
 
+
+// ---- String attributes and the global heap (issue 15, tests/fuzz/findings/) ---------------
+
+std::string file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// The signature of a global heap collection: a file without it has no variable-length data.
+bool has_global_heap(const std::string& path) { return contains(file_bytes(path), "GCOL"); }
+
+// 1 variable-length, 0 fixed-length, -1 not a string (or not there).
+int variable_string(const std::string& path, const char* object, const char* name) {
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  const hid_t attr = H5Aopen_by_name(f, object, name, H5P_DEFAULT, H5P_DEFAULT);
+  const hid_t type = H5Aget_type(attr);
+  const int result = H5Tget_class(type) != H5T_STRING ? -1 : H5Tis_variable_str(type) > 0 ? 1 : 0;
+  const bool utf8 = H5Tget_cset(type) == H5T_CSET_UTF8;
+  H5Tclose(type);
+  H5Aclose(attr);
+  H5Fclose(f);
+  BOOST_TEST(utf8, name);
+  return result;
+}
+
+// Replaces the root's string attribute `name` by a variable-length UTF-8 one holding `value`,
+// as sphark wrote every string attribute before issue 15.
+void make_variable_length(const std::string& path, const char* name, const std::string& value) {
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  BOOST_TEST_REQUIRE(f >= 0);
+  BOOST_TEST(H5Adelete(f, name) >= 0);
+  const hid_t type = H5Tcopy(H5T_C_S1);
+  H5Tset_size(type, H5T_VARIABLE);
+  H5Tset_cset(type, H5T_CSET_UTF8);
+  const hid_t space = H5Screate(H5S_SCALAR);
+  const hid_t attr = H5Acreate2(f, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
+  const char* text = value.c_str();
+  BOOST_TEST(H5Awrite(attr, type, &text) >= 0);
+  H5Aclose(attr);
+  H5Sclose(space);
+  H5Tclose(type);
+  BOOST_TEST(H5Fclose(f) >= 0);
+}
+
+// An output of one snapshot with `case_text`, its string attributes made variable-length.
+void write_old_style_output(const std::string& path, const std::string& case_text) {
+  {
+    SnapshotWriter w(path, 2, 1.4, case_text, false);
+    w.write_snapshot(ParticleArrays(2, 5, 0).data());
+  }
+  make_variable_length(path, "format", "sphark-1");
+  make_variable_length(path, "case", case_text);
+}
+
+const std::string findings_dir = SPHARK_SOURCE_DIR "/tests/fuzz/findings/";
 }  // namespace
 
 BOOST_AUTO_TEST_SUITE(io)
@@ -767,6 +823,61 @@ BOOST_FIXTURE_TEST_CASE(flush_writes_buffered_diagnostics, NoLeakedHandles) {
   const OutputFile out = read_output(path);
   BOOST_TEST(out.snapshots.empty());
   check_diagnostics(out.diagnostics, 1100, 3);
+}
+
+// Files of an older sphark (variable-length strings, a sound global heap) still read.
+BOOST_FIXTURE_TEST_CASE(variable_length_strings_of_older_files_read, NoLeakedHandles) {
+  TempDir dir;
+  const std::string path = dir.file("old.h5");
+  write_old_style_output(path, case_toml);
+  BOOST_TEST_REQUIRE(variable_string(path, "/", "case") == 1);
+  BOOST_TEST_REQUIRE(has_global_heap(path));
+  const OutputFile out = read_output(path);
+  BOOST_TEST(out.format == "sphark-1");
+  BOOST_TEST(out.case_text == case_toml);
+  BOOST_TEST(out.snapshots.size() == 1u);
+}
+
+// The same file with its global heap's free-space entry emptied (what the fuzzer found): refused
+// with the collection and the entry named, where libhdf5 alone never returns (hence the timeout).
+BOOST_FIXTURE_TEST_CASE(corrupt_global_heap_is_refused, NoLeakedHandles, *boost::unit_test::timeout(60)) {
+  TempDir dir;
+  const std::string path = dir.file("old.h5");
+  write_old_style_output(path, case_toml);
+  std::string bytes = file_bytes(path);
+  const std::size_t heap = bytes.find("GCOL");
+  BOOST_TEST_REQUIRE(heap != std::string::npos);
+  const auto u64 = [&](std::size_t i) {
+    std::uint64_t v = 0;
+    for (int k = 7; k >= 0; --k) v = (v << 8) | static_cast<unsigned char>(bytes[i + static_cast<std::size_t>(k)]);
+    return v;
+  };
+  // Each collection (a header of 16 bytes, its size at 8; the one in use may not be the first:
+  // attributes replaced leave their old one behind) walked to its free-space entry (index 0).
+  std::size_t first_entry = 0;
+  for (std::size_t c = heap; c != std::string::npos; c = bytes.find("GCOL", c + 1)) {
+    std::size_t at = 16;
+    while (static_cast<unsigned char>(bytes[c + at]) != 0 || bytes[c + at + 1] != 0)
+      at += 16 + (u64(c + at + 8) + 7) / 8 * 8;
+    BOOST_TEST_REQUIRE(at < u64(c + 8));
+    for (int k = 0; k < 8; ++k) bytes[c + at + 8 + static_cast<std::size_t>(k)] = 0;  // its size: 0
+    if (c == heap) first_entry = c + at;
+  }
+  std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+  const std::string msg = thrown_message([&] { read_output(path); });
+  BOOST_TEST(contains(msg, path), msg);
+  BOOST_TEST(contains(msg, "attribute 'format' of '/'"), msg);
+  BOOST_TEST(contains(msg, "global heap collection at byte " + std::to_string(heap)), msg);
+  BOOST_TEST(contains(msg, "an empty free-space entry at byte " + std::to_string(first_entry)), msg);
+}
+
+// The fuzzer's input itself (tests/fuzz/findings/README.md): refused, not a hang.
+BOOST_FIXTURE_TEST_CASE(fuzz_finding_vlen_heap_hang, NoLeakedHandles, *boost::unit_test::timeout(60)) {
+  const std::string path = findings_dir + "hdf5_vlen_heap_hang.fuzz";
+  const std::string msg = thrown_message([&] { read_output(path); });
+  BOOST_TEST(contains(msg, "attribute 'format' of '/' (a variable-length string"), msg);
+  BOOST_TEST(contains(msg, "the global heap collection at byte 2048 has an empty free-space entry at byte 2080"), msg);
+  BOOST_TEST(msg.find('\n') == std::string::npos, msg);
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -22,11 +22,13 @@
 #include <initializer_list>
 #include <iostream>
 #include <numeric>
+#include <optional>
 #include <set>
 #include <stdexcept>
 #include <string_view>
 #include <utility>
 
+#include "global_heap.hpp"
 #include "output_files.hpp"
 #include "quiet_hdf5.hpp"
 #include "xdmf.hpp"
@@ -85,8 +87,23 @@ class Ctx {
 
   const std::string& file() const { return file_; }
 
+  // Before the first variable-length string is read from the file (read_string_attribute):
+  // its global heap is checked once, and a corrupt one refused naming `what` was to be read.
+  void check_global_heap(std::string_view what) const {
+    if (global_heap_checked_) return;
+    std::optional<std::string> problem;
+    try {
+      problem = detail::global_heap_problem(file_);
+    } catch (const std::exception& e) {
+      fail_plain(std::string(what) + ": " + e.what());
+    }
+    if (problem) fail_plain(std::string(what) + " (a variable-length string, as older sphark wrote) is not read: " + *problem);
+    global_heap_checked_ = true;
+  }
+
  private:
   std::string file_;
+  mutable bool global_heap_checked_ = false;
 };
 
 // Owns one HDF5 identifier.
@@ -255,6 +272,14 @@ std::string read_string_attribute(const Ctx& ctx, hid_t loc, std::string_view wh
   if (variable < 0) ctx.fail(what);
   Handle mem_type(ctx, H5Tcopy(H5T_C_S1), H5Tclose, what);
   if (variable > 0) {
+    // Files of sphark before issue 15 hold their strings variable-length, in the global heap,
+    // where a corrupt collection makes libhdf5 loop forever (write_string_attribute). They are
+    // read after a check of the heap rather than refused: refusing would end the restart of
+    // every output written so far, and the check costs one pass over the file for those files
+    // only (this reader reads all of it anyway) and nothing for files written now. Reading the
+    // string last would not help — `case` is needed by every restart — and a read cannot be
+    // bounded in time from inside the process: libhdf5 cannot be interrupted in a call.
+    ctx.check_global_heap("attribute '" + std::string(name) + "' of '" + std::string(where) + "'");
     ctx.check(H5Tset_size(mem_type.get(), H5T_VARIABLE), what);
     ctx.check(H5Tset_cset(mem_type.get(), H5Tget_cset(file_type.get())), what);
     char* text = nullptr;
@@ -270,8 +295,17 @@ std::string read_string_attribute(const Ctx& ctx, hid_t loc, std::string_view wh
   }
   const std::size_t size = H5Tget_size(file_type.get());
   if (size == 0) ctx.fail(what);
+  // The size is the file's word: a corrupt one must not become a huge allocation here.
+  constexpr std::size_t max_size = 16 << 20;
+  if (size > max_size) {
+    ctx.fail_plain("attribute '" + std::string(name) + "' of '" + std::string(where) + "' is a string of " +
+                   std::to_string(size) + " bytes, more than the " + std::to_string(max_size >> 20) +
+                   " MiB sphark reads");
+  }
   ctx.check(H5Tset_size(mem_type.get(), size), what);
   ctx.check(H5Tset_strpad(mem_type.get(), H5T_STR_NULLPAD), what);
+  // HDF5 converts no string between character sets (ASCII and UTF-8): read in the file's.
+  ctx.check(H5Tset_cset(mem_type.get(), H5Tget_cset(file_type.get())), what);
   std::string buffer(size, '\0');
   ctx.check(H5Aread(attr.get(), mem_type.get(), buffer.data()), what);
   buffer.resize(std::strlen(buffer.c_str()));

@@ -825,6 +825,41 @@ BOOST_FIXTURE_TEST_CASE(flush_writes_buffered_diagnostics, NoLeakedHandles) {
   check_diagnostics(out.diagnostics, 1100, 3);
 }
 
+// Every string attribute sphark writes is fixed-length UTF-8: no global heap in the file, which
+// a corrupt copy could make libhdf5 loop on (tests/fuzz/findings/hdf5_vlen_heap_hang.fuzz).
+BOOST_FIXTURE_TEST_CASE(string_attributes_are_fixed_length, NoLeakedHandles) {
+  TempDir dir;
+  for (const std::string& text : {case_toml, std::string()}) {
+    const std::string path = dir.file(text.empty() ? "empty.h5" : "run.h5");
+    {
+      SnapshotWriter w(path, 1, 1.4, text, false);
+      w.write_snapshot(ParticleArrays(1, 4, 0).data());
+    }
+    BOOST_TEST(variable_string(path, "/", "format") == 0);
+    BOOST_TEST(variable_string(path, "/", "case") == 0);
+    BOOST_TEST(variable_string(path, "/xdmf", "description") == 0);
+    BOOST_TEST(!has_global_heap(path));
+    const OutputFile out = read_output(path);
+    BOOST_TEST(out.format == "sphark-1");
+    BOOST_TEST(out.case_text == text);
+  }
+}
+
+// A case text longer than an object header holds is still written (variable-length) and read.
+BOOST_FIXTURE_TEST_CASE(long_case_text_round_trip, NoLeakedHandles) {
+  TempDir dir;
+  const std::string path = dir.file("long.h5");
+  std::string text = case_toml;
+  while (text.size() <= 70'000) text += "# a comment line of a long case file, \xc3\xa9\n";
+  {
+    SnapshotWriter w(path, 1, 1.4, text, false);
+    w.write_snapshot(ParticleArrays(1, 4, 0).data());
+  }
+  BOOST_TEST(variable_string(path, "/", "case") == 1);
+  BOOST_TEST(variable_string(path, "/", "format") == 0);
+  BOOST_TEST(read_output(path).case_text == text);
+}
+
 // Files of an older sphark (variable-length strings, a sound global heap) still read.
 BOOST_FIXTURE_TEST_CASE(variable_length_strings_of_older_files_read, NoLeakedHandles) {
   TempDir dir;

@@ -118,7 +118,8 @@ def main():
     a = ap.parse_args()
 
     with h5py.File(a.output, "r") as f:
-        case = tomllib.loads(f.attrs["case"])
+        text = f.attrs["case"]  # bytes when fixed-length (sphark since issue 15), str before
+        case = tomllib.loads(text if isinstance(text, str) else text.decode())
         gamma = float(f.attrs["gamma"])
         dim = int(f.attrs["dimension"])
         names = sorted(f["snapshots"], key=lambda s: (len(s), s))

@@ -164,10 +164,13 @@ Handle scalar_space(const Ctx& ctx) {
   return Handle(ctx, H5Screate(H5S_SCALAR), H5Sclose, "cannot create a scalar dataspace");
 }
 
-Handle utf8_string_type(const Ctx& ctx) {
-  Handle type(ctx, H5Tcopy(H5T_C_S1), H5Tclose, "cannot create a string datatype");
-  ctx.check(H5Tset_size(type.get(), H5T_VARIABLE), "cannot create a string datatype");
-  ctx.check(H5Tset_cset(type.get(), H5T_CSET_UTF8), "cannot create a string datatype");
+// A UTF-8 string type: fixed-length of `size` bytes (padded with NULs), or variable-length.
+Handle utf8_string_type(const Ctx& ctx, std::size_t size) {
+  const std::string_view what = "cannot create a string datatype";
+  Handle type(ctx, H5Tcopy(H5T_C_S1), H5Tclose, what);
+  ctx.check(H5Tset_size(type.get(), size), what);
+  if (size != H5T_VARIABLE) ctx.check(H5Tset_strpad(type.get(), H5T_STR_NULLPAD), what);
+  ctx.check(H5Tset_cset(type.get(), H5T_CSET_UTF8), what);
   return type;
 }
 
@@ -182,17 +185,31 @@ void write_numeric_attribute(const Ctx& ctx, hid_t loc, std::string_view where, 
   ctx.check(attr.close(), what);
 }
 
-// Variable-length UTF-8: no size limit from the object header, reads as str in h5py.
+// The longest string stored as a fixed-length attribute. The file uses HDF5's earliest format
+// (see the top of this file), where an attribute lives in its object header and one header
+// message holds at most 64 KiB; 60 KiB leaves room for the message's name, type and space.
+constexpr std::size_t fixed_string_limit = 60 * 1024;
+
+// Fixed-length UTF-8 (issue 15, tests/fuzz/findings/README.md): a variable-length string's
+// bytes live in the file's global heap, and libhdf5 1.10 loops forever parsing a global heap
+// collection with an empty free-space entry — a corrupt file could hang a restart. A fixed-
+// length string is stored in the attribute itself: no global heap in the file at all. h5py
+// reads such an attribute as bytes (`.decode()` gives the str). A text longer than the object
+// header allows (a case of more than 60 KiB; those of cases/ have a few KiB) is still written
+// variable-length rather than refused: the reader checks the global heap before it reads one
+// (Ctx::check_global_heap), so such a file is as safe to read as an older sphark's.
 void write_string_attribute(const Ctx& ctx, hid_t loc, std::string_view where, const char* name,
                             const std::string& value) {
   const std::string what = "cannot write attribute '" + std::string(name) + "' of '" +
                            std::string(where) + "'";
-  Handle type = utf8_string_type(ctx);
+  const bool fixed = value.size() <= fixed_string_limit;
+  // HDF5 has no zero-sized type: an empty string is one NUL byte.
+  Handle type = utf8_string_type(ctx, fixed ? std::max<std::size_t>(value.size(), 1) : H5T_VARIABLE);
   Handle space = scalar_space(ctx);
   Handle attr(ctx, H5Acreate2(loc, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
               H5Aclose, what);
-  const char* text = value.c_str();
-  ctx.check(H5Awrite(attr.get(), type.get(), &text), what);
+  const char* text = value.c_str();  // NUL-terminated: the one byte of an empty string
+  ctx.check(H5Awrite(attr.get(), type.get(), fixed ? static_cast<const void*>(text) : &text), what);
   ctx.check(attr.close(), what);
 }
 

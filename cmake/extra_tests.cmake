@@ -29,6 +29,10 @@ sphark_cli_tests(cli_output_tests.py cli_output 300 full_disk replace_keeps_old_
 # Every command-line value of every subcommand (issue 15).
 sphark_cli_tests(cli_args_tests.py cli_args 300 bad_args accepted_args out_of_memory)
 
+# The fuzzer's findings on restart files and the restart of an older output (issue 15,
+# tests/fuzz/findings/README.md).
+sphark_cli_tests(cli_fuzz_tests.py cli_fuzz 300 huge_allocation vlen_heap_hang old_output_restarts)
+
 # Restart of every scene (issue 15): bitwise against an uninterrupted run, and bad restart points.
 set(_cli_restart_tests bad_point_gas bad_point_boundary)
 foreach(c wall_morris_2d wall_monaghan_2d channel_subsonic_2d reentry_2d reentry_oblique_2d wall_morris_1d wall_monaghan_1d

@@ -524,10 +524,12 @@ def test_plot_profiles(tmp):
         fail("no PNG written")
 
 
-if __name__ == "__main__":
-    with tempfile.TemporaryDirectory(prefix="sphark-cli-") as tmp:
+def main(tests, prefix):
+    """Runs test_NAME of `tests` (a CLI script's globals()) in a fresh temporary directory named
+    PREFIX...; exits 1 after any failure (each listed), else prints PASS NAME."""
+    with tempfile.TemporaryDirectory(prefix=prefix) as tmp:
         try:
-            globals()["test_" + NAME](tmp)
+            tests["test_" + NAME](tmp)
         except Exception:
             # Keep going: a failure often makes the code after it raise (an empty list, a
             # missing file); that is reported as one more failure, not as a pass.
@@ -541,3 +543,7 @@ if __name__ == "__main__":
             print("  " + f)
         sys.exit(1)
     print("PASS", NAME)
+
+
+if __name__ == "__main__":
+    main(globals(), "sphark-cli-")

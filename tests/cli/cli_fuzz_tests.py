@@ -1,0 +1,120 @@
+#!/usr/bin/python3
+"""The fuzzer's findings on restart files (issue 15, tests/fuzz/findings/README.md) through the
+command, and the restart of an older sphark's output (variable-length string attributes).
+
+    cli_fuzz_tests.py SPHARK_EXE SOURCE_DIR TEST_NAME
+
+TEST_NAME: huge_allocation (a corrupt file on which libhdf5 asks for 1.27 TB: exit 2 and one
+line, nothing of HDF5's after it), vlen_heap_hang (a corrupt global heap on which libhdf5 loops:
+exit 2 in time, naming the attribute and the collection), old_output_restarts (an output whose
+string attributes are variable-length, as sphark wrote them before, restarts as the same file
+with fixed-length ones does). Each test works in a fresh temporary directory and exits 1 with a
+message on the first failure. Needs Debian's /usr/bin/python3 with h5py and numpy.
+"""
+import os
+import shutil
+import subprocess
+import sys
+
+import h5py
+
+SPHARK, SRC, NAME = sys.argv[1], sys.argv[2], sys.argv[3]
+FINDINGS = os.path.join(SRC, "tests", "fuzz", "findings")
+SHOCK_TUBE = [os.path.join(SRC, "cases", "shock_tube_1d.toml"), "--set", "particles.count=200"]
+
+# fail(), run() ("sphark run ARGS") and main() are cli_tests.py's: SPHARK_CLI_KEEP_GOING works here too.
+import cli_tests as base  # noqa: E402
+from cli_tests import fail, run  # noqa: E402
+
+
+def refused_restart(tmp, finding, expected):
+    """`sphark run` restarting from a copy of FINDING: exit 2 within 60 s, stderr one line holding
+    each of EXPECTED, nothing of HDF5's, no output created and the file untouched."""
+    path = os.path.join(tmp, finding)
+    shutil.copyfile(os.path.join(FINDINGS, finding), path)
+    before = open(path, "rb").read()
+    try:
+        code, _, err = run(SHOCK_TUBE + ["-q", "-o", "out.h5", "--restart", path], tmp, timeout=60)
+    except subprocess.TimeoutExpired:
+        fail("%s: sphark run --restart did not return within 60 s" % finding)
+    if code != 2:
+        fail("%s: exit %d (2 expected): %s" % (finding, code, err))
+    lines = err.splitlines()
+    if len(lines) != 1:
+        fail("%s: %d lines on stderr, one expected:\n%s" % (finding, len(lines), err))
+    for text in ["--restart " + path + ": ", "'" + path + "'"] + expected:
+        if text not in lines[0]:
+            fail("%s: message lacks %r: %s" % (finding, text, lines[0]))
+    if "HDF5" in err:
+        fail("%s: HDF5's own output on stderr: %s" % (finding, err))
+    made = [f for f in os.listdir(tmp) if f != finding]
+    if made:
+        fail("%s: created %s" % (finding, made))
+    if open(path, "rb").read() != before:
+        fail("%s: the restart file was changed" % finding)
+    print(lines[0])
+
+
+def test_huge_allocation(tmp):
+    refused_restart(tmp, "hdf5_huge_allocation.fuzz", ["cannot open the file: memory allocation failed"])
+
+
+def test_vlen_heap_hang(tmp):
+    refused_restart(tmp, "hdf5_vlen_heap_hang.fuzz",
+                    ["attribute 'format' of '/' (a variable-length string", "is not read",
+                     "the global heap collection at byte 2048 has an empty free-space entry at byte 2080"])
+
+
+def make_variable_length(path):
+    """Rewrites every string attribute of the file variable-length (h5py's str), as sphark wrote
+    them before; returns their names."""
+    changed = []
+    with h5py.File(path, "r+") as f:
+        objects = [f]
+        f.visititems(lambda name, obj: objects.append(obj))
+        for obj in objects:
+            for k in list(obj.attrs):
+                if obj.attrs.get_id(k).get_type().get_class() != h5py.h5t.STRING:
+                    continue
+                v = obj.attrs[k]
+                if h5py.check_string_dtype(obj.attrs.get_id(k).dtype).length is None:
+                    fail("%s@%s: already variable-length in the file sphark wrote" % (obj.name, k))
+                del obj.attrs[k]
+                obj.attrs.create(k, v.decode(), dtype=h5py.string_dtype())
+                changed.append(obj.name + "@" + k)
+    return changed
+
+
+def test_old_output_restarts(tmp):
+    case = [os.path.join(SRC, "cases", "wall_morris_1d.toml"), "--set", "particles.count=200"]
+    code, _, err = run(case + ["-q", "-o", "new.h5", "--set", "output.times=[0.01]"], tmp)
+    if code != 0:
+        fail("first run: exit %d: %s" % (code, err))
+    shutil.copyfile(os.path.join(tmp, "new.h5"), os.path.join(tmp, "old.h5"))
+    changed = make_variable_length(os.path.join(tmp, "old.h5"))
+    for want in ["/@format", "/@case", "/snapshots/000001/boundary/sides/x_min@kind"]:
+        if want not in changed:
+            fail("test bug: no string attribute %s to rewrite (%s)" % (want, changed))
+    before = open(os.path.join(tmp, "old.h5"), "rb").read()
+    results = {}
+    for start in ["new", "old"]:
+        code, _, err = run(case + ["-q", "-o", "from_%s.h5" % start, "--restart", start + ".h5",
+                                   "--set", "output.times=[0.01, 0.02]"], tmp)
+        if code != 0:
+            fail("restart from %s.h5: exit %d: %s" % (start, code, err))
+        with h5py.File(os.path.join(tmp, "from_%s.h5" % start), "r") as f:
+            g = f["snapshots"][sorted(f["snapshots"])[-1]]
+            results[start] = (float(g.attrs["time"]), {k: g[k][()] for k in g if isinstance(g[k], h5py.Dataset)})
+    if open(os.path.join(tmp, "old.h5"), "rb").read() != before:
+        fail("old.h5 was changed by the restart")
+    (t_new, new), (t_old, old) = results["new"], results["old"]
+    if t_new != 0.02 or t_old != t_new or sorted(new) != sorted(old):
+        fail("restarts end at t = %g and %g with %s and %s" % (t_new, t_old, sorted(new), sorted(old)))
+    for k in new:
+        if new[k].dtype != old[k].dtype or new[k].shape != old[k].shape or new[k].tobytes() != old[k].tobytes():
+            fail("%s differs between the restarts from the two files" % k)
+    print("restart from %d variable-length string attributes: bitwise the restart from fixed-length ones" % len(changed))
+
+
+if __name__ == "__main__":
+    base.main(globals(), "sphark-fuzz-")

@@ -106,21 +106,20 @@ std::optional<std::string> global_heap_problem(const std::string& path) {
   const std::size_t lengths = size_of_lengths(file);
   if (lengths != 2 && lengths != 4 && lengths != 8)
     return "the superblock gives lengths of " + std::to_string(lengths) + " bytes (2, 4 or 8 expected)";
-  // Every "GCOL" followed by version 1, read in blocks that overlap by the signature's length.
+  // Every "GCOL" followed by version 1, read in blocks that overlap by the signature's length;
+  // each checked where found (a file could hold a great many).
   static constexpr char signature[5] = {'G', 'C', 'O', 'L', 1};
   constexpr std::size_t block = 1 << 20, overlap = sizeof signature - 1;
   std::vector<char> buffer(block + overlap);
-  std::vector<std::uint64_t> starts;
   for (std::uint64_t at = 0; at < file.size(); at += block) {
     const std::size_t n = file.read_some(at, buffer.data(), buffer.size());
     const auto end = buffer.begin() + static_cast<std::ptrdiff_t>(n);
     for (auto it = buffer.begin(); (it = std::search(it, end, signature, signature + sizeof signature)) != end; ++it) {
       const auto offset = static_cast<std::uint64_t>(it - buffer.begin());
-      if (offset < block) starts.push_back(at + offset);  // one past the block: the next block's
+      if (offset >= block) break;  // in the overlap: the next block's
+      if (auto problem = collection_problem(file, at + offset, lengths)) return problem;
     }
   }
-  for (const std::uint64_t start : starts)
-    if (auto problem = collection_problem(file, start, lengths)) return problem;
   return std::nullopt;
 }
 

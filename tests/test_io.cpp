@@ -860,6 +860,42 @@ BOOST_FIXTURE_TEST_CASE(long_case_text_round_trip, NoLeakedHandles) {
   BOOST_TEST(read_output(path).case_text == text);
 }
 
+// A fixed-length string's size is the file's word: over 16 MiB it is refused, not allocated.
+BOOST_FIXTURE_TEST_CASE(huge_fixed_length_string_is_refused, NoLeakedHandles) {
+  TempDir dir;
+  const std::string path = dir.file("huge.h5");
+  // The root attributes read_output reads before the groups; `case` of 17 MiB, which needs the
+  // dense attribute storage of the 1.8 format and later.
+  const hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  H5Pset_libver_bounds(fapl, H5F_LIBVER_LATEST, H5F_LIBVER_LATEST);
+  const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+  BOOST_TEST_REQUIRE(f >= 0);
+  const hid_t space = H5Screate(H5S_SCALAR);
+  const int dim = 1;
+  const double gamma = 1.4;
+  const auto numeric = [&](const char* name, hid_t type, const void* value) {
+    const hid_t attr = H5Acreate2(f, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
+    BOOST_TEST(H5Awrite(attr, type, value) >= 0);
+    H5Aclose(attr);
+  };
+  const auto text = [&](const char* name, const std::string& value) {
+    const hid_t type = H5Tcopy(H5T_C_S1);
+    H5Tset_size(type, value.size());
+    numeric(name, type, value.data());
+    H5Tclose(type);
+  };
+  text("format", "sphark-1");
+  numeric("dimension", H5T_NATIVE_INT, &dim);
+  numeric("gamma", H5T_NATIVE_DOUBLE, &gamma);
+  text("case", std::string(17u << 20, 'x'));
+  H5Sclose(space);
+  BOOST_TEST(H5Fclose(f) >= 0);
+  H5Pclose(fapl);
+  const std::string msg = thrown_message([&] { read_output(path); });
+  BOOST_TEST(contains(msg, "attribute 'case' of '/' is a string of 17825792 bytes, more than the 16 MiB sphark reads"),
+             msg);
+}
+
 // Files of an older sphark (variable-length strings, a sound global heap) still read.
 BOOST_FIXTURE_TEST_CASE(variable_length_strings_of_older_files_read, NoLeakedHandles) {
   TempDir dir;

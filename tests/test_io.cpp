@@ -452,17 +452,18 @@ std::string file_bytes(const std::string& path) {
 // The signature of a global heap collection: a file without it has no variable-length data.
 bool has_global_heap(const std::string& path) { return contains(file_bytes(path), "GCOL"); }
 
-// 1 variable-length, 0 fixed-length, -1 not a string (or not there).
-int variable_string(const std::string& path, const char* object, const char* name) {
+// The type of a string attribute: "fixed ascii", "fixed utf-8", "variable utf-8", ...
+std::string string_type(const std::string& path, const char* object, const char* name) {
   const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   const hid_t attr = H5Aopen_by_name(f, object, name, H5P_DEFAULT, H5P_DEFAULT);
   const hid_t type = H5Aget_type(attr);
-  const int result = H5Tget_class(type) != H5T_STRING ? -1 : H5Tis_variable_str(type) > 0 ? 1 : 0;
-  const bool utf8 = H5Tget_cset(type) == H5T_CSET_UTF8;
+  std::string result = "not a string";
+  if (H5Tget_class(type) == H5T_STRING)
+    result = std::string(H5Tis_variable_str(type) > 0 ? "variable " : "fixed ") +
+             (H5Tget_cset(type) == H5T_CSET_UTF8 ? "utf-8" : "ascii");
   H5Tclose(type);
   H5Aclose(attr);
   H5Fclose(f);
-  BOOST_TEST(utf8, name);
   return result;
 }
 
@@ -835,9 +836,10 @@ BOOST_FIXTURE_TEST_CASE(string_attributes_are_fixed_length, NoLeakedHandles) {
       SnapshotWriter w(path, 1, 1.4, text, false);
       w.write_snapshot(ParticleArrays(1, 4, 0).data());
     }
-    BOOST_TEST(variable_string(path, "/", "format") == 0);
-    BOOST_TEST(variable_string(path, "/", "case") == 0);
-    BOOST_TEST(variable_string(path, "/xdmf", "description") == 0);
+    // UTF-8 only for text that is not ASCII: an older sphark reads ASCII ones too.
+    BOOST_TEST(string_type(path, "/", "format") == "fixed ascii");
+    BOOST_TEST(string_type(path, "/", "case") == (text.empty() ? "fixed ascii" : "fixed utf-8"));
+    BOOST_TEST(string_type(path, "/xdmf", "description") == "fixed ascii");
     BOOST_TEST(!has_global_heap(path));
     const OutputFile out = read_output(path);
     BOOST_TEST(out.format == "sphark-1");
@@ -855,8 +857,8 @@ BOOST_FIXTURE_TEST_CASE(long_case_text_round_trip, NoLeakedHandles) {
     SnapshotWriter w(path, 1, 1.4, text, false);
     w.write_snapshot(ParticleArrays(1, 4, 0).data());
   }
-  BOOST_TEST(variable_string(path, "/", "case") == 1);
-  BOOST_TEST(variable_string(path, "/", "format") == 0);
+  BOOST_TEST(string_type(path, "/", "case") == "variable utf-8");
+  BOOST_TEST(string_type(path, "/", "format") == "fixed ascii");
   BOOST_TEST(read_output(path).case_text == text);
 }
 
@@ -901,7 +903,7 @@ BOOST_FIXTURE_TEST_CASE(variable_length_strings_of_older_files_read, NoLeakedHan
   TempDir dir;
   const std::string path = dir.file("old.h5");
   write_old_style_output(path, case_toml);
-  BOOST_TEST_REQUIRE(variable_string(path, "/", "case") == 1);
+  BOOST_TEST_REQUIRE(string_type(path, "/", "case") == "variable utf-8");
   BOOST_TEST_REQUIRE(has_global_heap(path));
   const OutputFile out = read_output(path);
   BOOST_TEST(out.format == "sphark-1");

@@ -164,13 +164,13 @@ Handle scalar_space(const Ctx& ctx) {
   return Handle(ctx, H5Screate(H5S_SCALAR), H5Sclose, "cannot create a scalar dataspace");
 }
 
-// A UTF-8 string type: fixed-length of `size` bytes (padded with NULs), or variable-length.
-Handle utf8_string_type(const Ctx& ctx, std::size_t size) {
+// A string type: fixed-length of `size` bytes (padded with NULs), or variable-length.
+Handle string_type(const Ctx& ctx, std::size_t size, H5T_cset_t cset) {
   const std::string_view what = "cannot create a string datatype";
   Handle type(ctx, H5Tcopy(H5T_C_S1), H5Tclose, what);
   ctx.check(H5Tset_size(type.get(), size), what);
   if (size != H5T_VARIABLE) ctx.check(H5Tset_strpad(type.get(), H5T_STR_NULLPAD), what);
-  ctx.check(H5Tset_cset(type.get(), H5T_CSET_UTF8), what);
+  ctx.check(H5Tset_cset(type.get(), cset), what);
   return type;
 }
 
@@ -190,7 +190,7 @@ void write_numeric_attribute(const Ctx& ctx, hid_t loc, std::string_view where, 
 // message holds at most 64 KiB; 60 KiB leaves room for the message's name, type and space.
 constexpr std::size_t fixed_string_limit = 60 * 1024;
 
-// Fixed-length UTF-8 (issue 15, tests/fuzz/findings/README.md): a variable-length string's
+// Fixed-length (issue 15, tests/fuzz/findings/README.md): a variable-length string's
 // bytes live in the file's global heap, and libhdf5 1.10 loops forever parsing a global heap
 // collection with an empty free-space entry — a corrupt file could hang a restart. A fixed-
 // length string is stored in the attribute itself: no global heap in the file at all. h5py
@@ -203,8 +203,13 @@ void write_string_attribute(const Ctx& ctx, hid_t loc, std::string_view where, c
   const std::string what = "cannot write attribute '" + std::string(name) + "' of '" +
                            std::string(where) + "'";
   const bool fixed = value.size() <= fixed_string_limit;
+  // ASCII when it is (the format name, most case texts), so that an older sphark, whose reader
+  // asks for ASCII and HDF5 converts no fixed-length string between character sets, still reads
+  // the file; UTF-8 otherwise, and for the variable-length type as before.
+  const bool ascii = fixed && std::all_of(value.begin(), value.end(), [](char c) { return static_cast<unsigned char>(c) < 0x80; });
   // HDF5 has no zero-sized type: an empty string is one NUL byte.
-  Handle type = utf8_string_type(ctx, fixed ? std::max<std::size_t>(value.size(), 1) : H5T_VARIABLE);
+  Handle type = string_type(ctx, fixed ? std::max<std::size_t>(value.size(), 1) : H5T_VARIABLE,
+                            ascii ? H5T_CSET_ASCII : H5T_CSET_UTF8);
   Handle space = scalar_space(ctx);
   Handle attr(ctx, H5Acreate2(loc, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
               H5Aclose, what);

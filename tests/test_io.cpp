@@ -898,6 +898,33 @@ BOOST_FIXTURE_TEST_CASE(huge_fixed_length_string_is_refused, NoLeakedHandles) {
              msg);
 }
 
+// A dataset's shape is the file's word: more values than the file could hold is refused
+// before a buffer is sized from it (fuzz_h5: terabytes asked for by a 110 kB file).
+BOOST_FIXTURE_TEST_CASE(shape_larger_than_the_file_is_refused, NoLeakedHandles) {
+  TempDir dir;
+  const std::string path = dir.file("huge_shape.h5");
+  {
+    SnapshotWriter w(path, 1, 1.4, case_toml, false);
+    w.write_snapshot(ParticleArrays(1, 4, 0).data());
+  }
+  // 2^40 positions (8 TiB), never written: HDF5 allocates no storage for them.
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  BOOST_TEST_REQUIRE(f >= 0);
+  BOOST_TEST(H5Ldelete(f, "/snapshots/000000/position", H5P_DEFAULT) >= 0);
+  const hsize_t dims[2] = {hsize_t{1} << 40, 1};
+  const hid_t space = H5Screate_simple(2, dims, nullptr);
+  const hid_t dset = H5Dcreate2(f, "/snapshots/000000/position", H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT,
+                                H5P_DEFAULT);
+  BOOST_TEST_REQUIRE(dset >= 0);
+  H5Dclose(dset);
+  H5Sclose(space);
+  H5Fclose(f);
+  const std::string msg = thrown_message([&] { read_output(path); });
+  BOOST_TEST(contains(msg, "dataset '/snapshots/000000/position' has shape (1099511627776, 1), more 8-byte values "
+                           "than the file's " + std::to_string(fs::file_size(path)) + " bytes can hold"),
+             msg);
+}
+
 // Files of an older sphark (variable-length strings, a sound global heap) still read.
 BOOST_FIXTURE_TEST_CASE(variable_length_strings_of_older_files_read, NoLeakedHandles) {
   TempDir dir;

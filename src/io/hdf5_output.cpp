@@ -16,6 +16,7 @@
 #include <sys/stat.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 #include <exception>
 #include <filesystem>
@@ -377,9 +378,28 @@ std::vector<T> read_array(const Ctx& ctx, hid_t file, const std::string& path, h
                    want_text);
   }
 
-  std::size_t count = 1;
-  for (const hsize_t d : dims) count *= static_cast<std::size_t>(d);
-  std::vector<T> values(count);
+  // The shape is the file's word: a buffer is sized from it only when its values fit in the
+  // file. sphark writes neither compressed nor sparse datasets, so more values than the file's
+  // bytes hold means a corrupt file, not one to allocate terabytes for (fuzz_h5); the check
+  // also keeps the product of the extents from overflowing.
+  std::error_code ec;
+  const std::uintmax_t file_bytes = std::filesystem::file_size(ctx.file(), ec);
+  const std::uint64_t max_count = ec ? 0 : file_bytes / sizeof(T);
+  std::uint64_t count = 1;
+  bool fits = true;
+  for (const hsize_t d : dims) {
+    if (d == 0) {
+      count = 0;
+      break;
+    }
+    if (count > max_count / d) fits = false;
+    if (fits) count *= d;
+  }
+  if (!fits) {
+    ctx.fail_plain("dataset '" + path + "' has shape " + shape_text(dims) + ", more " + std::to_string(sizeof(T)) +
+                   "-byte values than the file's " + std::to_string(file_bytes) + " bytes can hold");
+  }
+  std::vector<T> values(static_cast<std::size_t>(count));
   if (count > 0) {
     ctx.check(H5Dread(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), what);
   }

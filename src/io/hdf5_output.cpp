@@ -16,17 +16,20 @@
 #include <sys/stat.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstring>
 #include <exception>
 #include <filesystem>
 #include <initializer_list>
 #include <iostream>
 #include <numeric>
+#include <optional>
 #include <set>
 #include <stdexcept>
 #include <string_view>
 #include <utility>
 
+#include "global_heap.hpp"
 #include "output_files.hpp"
 #include "quiet_hdf5.hpp"
 #include "xdmf.hpp"
@@ -85,8 +88,23 @@ class Ctx {
 
   const std::string& file() const { return file_; }
 
+  // Before the first variable-length string is read from the file (read_string_attribute):
+  // its global heap is checked once, and a corrupt one refused naming `what` was to be read.
+  void check_global_heap(std::string_view what) const {
+    if (global_heap_checked_) return;
+    std::optional<std::string> problem;
+    try {
+      problem = detail::global_heap_problem(file_);
+    } catch (const std::exception& e) {
+      fail_plain(std::string(what) + ": " + e.what());
+    }
+    if (problem) fail_plain(std::string(what) + " (a variable-length string, as older sphark wrote) is not read: " + *problem);
+    global_heap_checked_ = true;
+  }
+
  private:
   std::string file_;
+  mutable bool global_heap_checked_ = false;
 };
 
 // Owns one HDF5 identifier.
@@ -147,10 +165,13 @@ Handle scalar_space(const Ctx& ctx) {
   return Handle(ctx, H5Screate(H5S_SCALAR), H5Sclose, "cannot create a scalar dataspace");
 }
 
-Handle utf8_string_type(const Ctx& ctx) {
-  Handle type(ctx, H5Tcopy(H5T_C_S1), H5Tclose, "cannot create a string datatype");
-  ctx.check(H5Tset_size(type.get(), H5T_VARIABLE), "cannot create a string datatype");
-  ctx.check(H5Tset_cset(type.get(), H5T_CSET_UTF8), "cannot create a string datatype");
+// A string type: fixed-length of `size` bytes (padded with NULs), or variable-length.
+Handle string_type(const Ctx& ctx, std::size_t size, H5T_cset_t cset) {
+  const std::string_view what = "cannot create a string datatype";
+  Handle type(ctx, H5Tcopy(H5T_C_S1), H5Tclose, what);
+  ctx.check(H5Tset_size(type.get(), size), what);
+  if (size != H5T_VARIABLE) ctx.check(H5Tset_strpad(type.get(), H5T_STR_NULLPAD), what);
+  ctx.check(H5Tset_cset(type.get(), cset), what);
   return type;
 }
 
@@ -165,17 +186,36 @@ void write_numeric_attribute(const Ctx& ctx, hid_t loc, std::string_view where, 
   ctx.check(attr.close(), what);
 }
 
-// Variable-length UTF-8: no size limit from the object header, reads as str in h5py.
+// The longest string stored as a fixed-length attribute. The file uses HDF5's earliest format
+// (see the top of this file), where an attribute lives in its object header and one header
+// message holds at most 64 KiB; 60 KiB leaves room for the message's name, type and space.
+constexpr std::size_t fixed_string_limit = 60 * 1024;
+
+// Fixed-length (issue 15, tests/fuzz/findings/README.md): a variable-length string's
+// bytes live in the file's global heap, and libhdf5 1.10 loops forever parsing a global heap
+// collection with an empty free-space entry — a corrupt file could hang a restart. A fixed-
+// length string is stored in the attribute itself: no global heap in the file at all. h5py
+// reads such an attribute as bytes (`.decode()` gives the str). A text longer than the object
+// header allows (a case of more than 60 KiB; those of cases/ have a few KiB) is still written
+// variable-length rather than refused: the reader checks the global heap before it reads one
+// (Ctx::check_global_heap), so such a file is as safe to read as an older sphark's.
 void write_string_attribute(const Ctx& ctx, hid_t loc, std::string_view where, const char* name,
                             const std::string& value) {
   const std::string what = "cannot write attribute '" + std::string(name) + "' of '" +
                            std::string(where) + "'";
-  Handle type = utf8_string_type(ctx);
+  const bool fixed = value.size() <= fixed_string_limit;
+  // ASCII when it is (the format name, most case texts), so that an older sphark, whose reader
+  // asks for ASCII and HDF5 converts no fixed-length string between character sets, still reads
+  // the file; UTF-8 otherwise, and for the variable-length type as before.
+  const bool ascii = fixed && std::all_of(value.begin(), value.end(), [](char c) { return static_cast<unsigned char>(c) < 0x80; });
+  // HDF5 has no zero-sized type: an empty string is one NUL byte.
+  Handle type = string_type(ctx, fixed ? std::max<std::size_t>(value.size(), 1) : H5T_VARIABLE,
+                            ascii ? H5T_CSET_ASCII : H5T_CSET_UTF8);
   Handle space = scalar_space(ctx);
   Handle attr(ctx, H5Acreate2(loc, name, type.get(), space.get(), H5P_DEFAULT, H5P_DEFAULT),
               H5Aclose, what);
-  const char* text = value.c_str();
-  ctx.check(H5Awrite(attr.get(), type.get(), &text), what);
+  const char* text = value.c_str();  // NUL-terminated: the one byte of an empty string
+  ctx.check(H5Awrite(attr.get(), type.get(), fixed ? static_cast<const void*>(text) : &text), what);
   ctx.check(attr.close(), what);
 }
 
@@ -255,6 +295,14 @@ std::string read_string_attribute(const Ctx& ctx, hid_t loc, std::string_view wh
   if (variable < 0) ctx.fail(what);
   Handle mem_type(ctx, H5Tcopy(H5T_C_S1), H5Tclose, what);
   if (variable > 0) {
+    // Files of sphark before issue 15 hold their strings variable-length, in the global heap,
+    // where a corrupt collection makes libhdf5 loop forever (write_string_attribute). They are
+    // read after a check of the heap rather than refused: refusing would end the restart of
+    // every output written so far, and the check costs one pass over the file for those files
+    // only (this reader reads all of it anyway) and nothing for files written now. Reading the
+    // string last would not help — `case` is needed by every restart — and a read cannot be
+    // bounded in time from inside the process: libhdf5 cannot be interrupted in a call.
+    ctx.check_global_heap("attribute '" + std::string(name) + "' of '" + std::string(where) + "'");
     ctx.check(H5Tset_size(mem_type.get(), H5T_VARIABLE), what);
     ctx.check(H5Tset_cset(mem_type.get(), H5Tget_cset(file_type.get())), what);
     char* text = nullptr;
@@ -270,8 +318,17 @@ std::string read_string_attribute(const Ctx& ctx, hid_t loc, std::string_view wh
   }
   const std::size_t size = H5Tget_size(file_type.get());
   if (size == 0) ctx.fail(what);
+  // The size is the file's word: a corrupt one must not become a huge allocation here.
+  constexpr std::size_t max_size = 16 << 20;
+  if (size > max_size) {
+    ctx.fail_plain("attribute '" + std::string(name) + "' of '" + std::string(where) + "' is a string of " +
+                   std::to_string(size) + " bytes, more than the " + std::to_string(max_size >> 20) +
+                   " MiB sphark reads");
+  }
   ctx.check(H5Tset_size(mem_type.get(), size), what);
   ctx.check(H5Tset_strpad(mem_type.get(), H5T_STR_NULLPAD), what);
+  // HDF5 converts no string between character sets (ASCII and UTF-8): read in the file's.
+  ctx.check(H5Tset_cset(mem_type.get(), H5Tget_cset(file_type.get())), what);
   std::string buffer(size, '\0');
   ctx.check(H5Aread(attr.get(), mem_type.get(), buffer.data()), what);
   buffer.resize(std::strlen(buffer.c_str()));
@@ -321,9 +378,28 @@ std::vector<T> read_array(const Ctx& ctx, hid_t file, const std::string& path, h
                    want_text);
   }
 
-  std::size_t count = 1;
-  for (const hsize_t d : dims) count *= static_cast<std::size_t>(d);
-  std::vector<T> values(count);
+  // The shape is the file's word: a buffer is sized from it only when its values fit in the
+  // file. sphark writes neither compressed nor sparse datasets, so more values than the file's
+  // bytes hold means a corrupt file, not one to allocate terabytes for (fuzz_h5); the check
+  // also keeps the product of the extents from overflowing.
+  std::error_code ec;
+  const std::uintmax_t file_bytes = std::filesystem::file_size(ctx.file(), ec);
+  const std::uint64_t max_count = ec ? 0 : file_bytes / sizeof(T);
+  std::uint64_t count = 1;
+  bool fits = true;
+  for (const hsize_t d : dims) {
+    if (d == 0) {
+      count = 0;
+      break;
+    }
+    if (count > max_count / d) fits = false;
+    if (fits) count *= d;
+  }
+  if (!fits) {
+    ctx.fail_plain("dataset '" + path + "' has shape " + shape_text(dims) + ", more " + std::to_string(sizeof(T)) +
+                   "-byte values than the file's " + std::to_string(file_bytes) + " bytes can hold");
+  }
+  std::vector<T> values(static_cast<std::size_t>(count));
   if (count > 0) {
     ctx.check(H5Dread(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()), what);
   }

@@ -101,7 +101,7 @@ struct ParticleArrays {
 
   SnapshotData data() const {
     return SnapshotData{dim,      time,    step,     n,       position,       velocity,
-                        density,  internal_energy, pressure, mass, id};
+                        density,  internal_energy, pressure, mass, id, {}, {}};
   }
 };
 

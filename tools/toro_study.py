@@ -117,7 +117,8 @@ def clean_window(case, sol, x0, t_end):
 def read(path):
     """case (dict), gamma, the first and the last snapshot of an output."""
     with h5py.File(path, "r") as f:
-        case = tomllib.loads(f.attrs["case"])
+        text = f.attrs["case"]  # bytes when fixed-length (sphark since issue 15), str before
+        case = tomllib.loads(text if isinstance(text, str) else text.decode())
         gamma = float(f.attrs["gamma"])
         names = sorted(f["snapshots"], key=lambda s: (len(s), s))
 

@@ -69,6 +69,12 @@ class MinimalReader {
       fail(name, "has shape " + shape(dims) + ", expected (" + n + (cols > 0 ? ", " + std::to_string(cols) : "") + ")" +
                      (shape_source.empty() ? "" : " (n from " + shape_source + ")"));
     }
+    // The shape is the file's word (the file may be compressed, so its size bounds nothing): at
+    // most 2^32 particles, what the neighbour search indexes (cell_list.hpp) — a corrupt shape
+    // then asks for no terabytes and its product cannot overflow.
+    constexpr hsize_t max_particles = hsize_t{1} << 32;
+    if (dims[0] > max_particles)
+      fail(name, "has shape " + shape(dims) + ": more than 2^32 = 4294967296 particles, more than sphark indexes");
     std::vector<T> values(dims[0] * (cols > 0 ? cols : 1));
     if (!values.empty() && H5Dread(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) < 0)
       fail(name, "cannot read the values");

@@ -243,9 +243,16 @@ def test_file_bad(tmp):
         ("no_thermo", dict(pressure=None), ["/pressure", "internal_energy"]),
     ]
     head = HEAD_2D.format(method="rk2").replace('x = "periodic"\ny = "periodic"\n', "")  # free: "outside" is an error
-    for label, datasets, expected in cases + [("not_hdf5", None, ["not an HDF5 file"]), ("missing_file", None, ["no such file"])]:
+    # A shape stated beyond what sphark indexes (2^40 particles, never written: no storage):
+    # refused by name before a buffer is sized from it (before: a 16 TiB allocation).
+    huge = ("huge_shape", None, ["/position", "2^32"])
+    for label, datasets, expected in cases + [("not_hdf5", None, ["not an HDF5 file"]), ("missing_file", None, ["no such file"]), huge]:
         ics = os.path.join(tmp, f"{label}.h5")
-        if label == "not_hdf5":
+        if label == "huge_shape":
+            write_minimal(ics, n=n, position=None)
+            with h5py.File(ics, "r+") as f:
+                f.create_dataset("position", shape=(2**40, 2), dtype="f8")
+        elif label == "not_hdf5":
             write(ics, "position,velocity\n1,2\n")
         elif datasets is not None:
             write_minimal(ics, n=n, **datasets)

@@ -93,7 +93,7 @@ class ModernTraversal final : public PairLoop {
   }
 
  private:
-  // One particle's fields, in the state's order.
+  // One particle's fields (per-particle arrays are in cell order: gather()).
   struct Fields {
     double v[D];
     double m, rho, e, p, c, h, alpha;

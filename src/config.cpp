@@ -1185,7 +1185,8 @@ void check_scheme(const Reader& r, const Scope& root, const Scene& scene) {
                          "); use \"free\" or \"periodic\", or the paper scheme");
   if (scene.disk) r.msg().fail(s.get(key), s.path(key), what + " do not take a [disk] yet; use the paper scheme");
   if (o.viscosity_switch && !scene.viscosity.enabled)
-    r.msg().fail(s.get(key), s.path(key), "the viscosity switch needs the viscosity (viscosity.enabled = false)");
+    r.msg().fail(s.get(key), s.path(key), "the viscosity switch needs the viscosity (viscosity.enabled = false); set "
+                 "sph.viscosity_switch = \"none\" or enable the viscosity");
   if (o.viscosity_switch && !(o.alpha_min < scene.viscosity.alpha))
     r.msg().fail(s.get("alpha_min") ? s.get("alpha_min") : s.get(key), s.path("alpha_min"),
                  "sph.alpha_min = " + shortest(o.alpha_min) + " must be below viscosity.alpha = " +

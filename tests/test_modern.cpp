@@ -393,6 +393,8 @@ BOOST_AUTO_TEST_CASE(scheme_keys) {
   require_case_error([&] { parse_scene(sod, "sod.toml", {"sph.scheme=\"fancy\""}); }, {"sph.scheme", "paper", "modern"});
   require_case_error([&] { parse_scene(sod, "sod.toml", {"sph.scheme=\"modern\"", "sph.alpha_min=1.0"}); },
                               {"sph.alpha_min", "viscosity.alpha"});
+  require_case_error([&] { parse_scene(sod, "sod.toml", {"sph.scheme=\"modern\"", "viscosity.enabled=false"}); },
+                     {"sph.scheme", "viscosity.enabled", "sph.viscosity_switch = \"none\""});
   require_case_error([&] { parse_scene(sod, "sod.toml", {"sph.scheme=\"modern\"", "boundary.x=\"morris\""}); },
                               {"sph.scheme", "morris", "paper scheme"});
 }

@@ -10,13 +10,16 @@
 
 #include <atomic>
 #include <bit>
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <limits>
+#include <new>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -24,6 +27,9 @@
 #include <vector>
 
 #include "sphark/io/hdf5_output.hpp"
+#include "sphark/io/isolated_read.hpp"
+#include "../src/io/isolated_read.hpp"  // the child of isolated reads, tested alone
+#include "../src/io/root_header.hpp"    // the root attribute check, on hand-made files
 
 namespace fs = std::filesystem;
 using namespace sphark::io;
@@ -978,6 +984,137 @@ BOOST_FIXTURE_TEST_CASE(fuzz_finding_vlen_heap_hang, NoLeakedHandles, *boost::un
   BOOST_TEST(contains(msg, "attribute 'format' of '/' (a variable-length string"), msg);
   BOOST_TEST(contains(msg, "the global heap collection at byte 2048 has an empty free-space entry at byte 2080"), msg);
   BOOST_TEST(msg.find('\n') == std::string::npos, msg);
+}
+
+// Isolated reads (include/sphark/io/isolated_read.hpp): what happens to the child is answered
+// by the parent in one line, and the parent survives it.
+BOOST_AUTO_TEST_CASE(isolated_read_reports_the_child_s_fate, *boost::unit_test::timeout(60)) {
+  using sphark::io::detail::read_in_child;
+  const std::string who = "'f.h5'";
+  BOOST_TEST(!read_in_child(who, 0, [] {}).has_value());  // read whole: the caller reads
+  const auto thrown = read_in_child(who, 0, [] { throw std::runtime_error("sphark::io: 'f.h5': no such file"); });
+  BOOST_TEST_REQUIRE(thrown.has_value());
+  BOOST_TEST(*thrown == "sphark::io: 'f.h5': no such file");  // the child's message, unchanged
+  const auto crashed = read_in_child(who, 0, [] { ::raise(SIGSEGV); });
+  BOOST_TEST_REQUIRE(crashed.has_value());
+  BOOST_TEST(contains(*crashed, "'f.h5': reading the file crashed the HDF5 library (signal 11"), *crashed);
+  const auto no_memory = read_in_child(who, 0, [] { throw std::bad_alloc(); });
+  BOOST_TEST_REQUIRE(no_memory.has_value());
+  BOOST_TEST(*no_memory == "'f.h5': not enough memory to read the file");
+  // A child that never returns (libhdf5 looping on a corrupt heap did) is killed at its limit:
+  // here 0.3 s plus 1 MB at 10 MB/s = 0.4 s, within the test's 60 s.
+  const auto start = std::chrono::steady_clock::now();
+  const auto looped = read_in_child(who, 1'000'000, [] { for (;;) ::pause(); }, {0.3, 10e6});
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  BOOST_TEST_REQUIRE(looped.has_value());
+  BOOST_TEST(contains(*looped, "'f.h5': reading the file did not end within 1 s"), *looped);
+  BOOST_TEST(took >= 0.4);
+  BOOST_TEST(took < 30.0);
+}
+
+// With isolated reads on, read_output answers as without: the same snapshots from a sound file,
+// the same message from a corrupt one (the fuzzer's heap that made libhdf5 loop), and nothing
+// forks twice (the parent's own read, after the child's, is not isolated again).
+BOOST_FIXTURE_TEST_CASE(isolated_read_output_is_the_plain_one, NoLeakedHandles, *boost::unit_test::timeout(120)) {
+  TempDir dir;
+  const std::string path = dir.file("sound.h5");
+  write_old_style_output(path, case_toml);
+  const OutputFile plain = read_output(path);
+  const std::string corrupt = findings_dir + "hdf5_vlen_heap_hang.fuzz";
+  const std::string plain_msg = thrown_message([&] { read_output(corrupt); });
+  sphark::io::set_isolated_reads(true);
+  struct Off {
+    ~Off() { sphark::io::set_isolated_reads(false); }
+  } off;
+  const OutputFile isolated = read_output(path);
+  BOOST_TEST_REQUIRE(isolated.snapshots.size() == plain.snapshots.size());
+  for (std::size_t k = 0; k < plain.snapshots.size(); ++k) {
+    const auto& a = isolated.snapshots[k].position;
+    const auto& b = plain.snapshots[k].position;  // bitwise (the values may hold NaN)
+    BOOST_TEST((a.size() == b.size() && std::memcmp(a.data(), b.data(), a.size() * sizeof(double)) == 0));
+    BOOST_TEST(isolated.snapshots[k].time == plain.snapshots[k].time);
+  }
+  BOOST_TEST(isolated.case_text == plain.case_text);
+  BOOST_TEST(thrown_message([&] { read_output(corrupt); }) == plain_msg);
+  BOOST_TEST(thrown_message([&] { read_output(dir.file("absent.h5")); }) ==
+             "sphark::io: '" + dir.file("absent.h5") + "': no such file");
+}
+
+// The fuzzer's input (tests/fuzz/findings/README.md): the 'dimension' message states a
+// dataspace of 16 648 bytes where it holds 56 in all, and libhdf5's decoder would copy past its
+// buffer. Refused before libhdf5 opens the file, the message named by its place.
+BOOST_FIXTURE_TEST_CASE(fuzz_finding_attribute_overflow, NoLeakedHandles) {
+  const std::string path = findings_dir + "hdf5_attribute_overflow.fuzz";
+  const std::string msg = thrown_message([&] { read_output(path); });
+  BOOST_TEST(contains(msg, "the root group's attribute message at byte 872 states a name of 10, a datatype of 12 and "
+                           "a dataspace of 16648 bytes in 56 (libhdf5 would read past it): the file is corrupt"),
+             msg);
+  BOOST_TEST(msg.find('\n') == std::string::npos, msg);
+}
+
+namespace {
+// A file with root attributes of each kind sphark and other writers use: fixed and
+// variable-length strings, a scalar, an array, an empty one; the object header in version 1
+// (libhdf5's default) or 2 (the newest format, as h5py's libver="latest").
+void write_attribute_kinds(const std::string& path, bool newest) {
+  const hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+  if (newest) H5Pset_libver_bounds(fapl, H5F_LIBVER_LATEST, H5F_LIBVER_LATEST);
+  const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+  H5Pclose(fapl);
+  const auto put = [&](const char* name, hid_t type, hid_t space, const void* value) {
+    const hid_t a = H5Acreate2(f, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
+    BOOST_TEST(H5Awrite(a, type, value) >= 0);
+    H5Aclose(a);
+  };
+  const hid_t scalar = H5Screate(H5S_SCALAR), null = H5Screate(H5S_NULL);
+  const hsize_t five = 5;
+  const hid_t array = H5Screate_simple(1, &five, nullptr);
+  const hid_t fixed = H5Tcopy(H5T_C_S1), variable = H5Tcopy(H5T_C_S1);
+  H5Tset_size(fixed, 8);
+  H5Tset_size(variable, H5T_VARIABLE);
+  const int dimension = 2;
+  const double values[5] = {1, 2, 3, 4, 5};
+  const char* text = "a variable-length string";
+  put("format", fixed, scalar, "sphark-1");
+  put("dimension", H5T_NATIVE_INT, scalar, &dimension);
+  put("values", H5T_NATIVE_DOUBLE, array, values);
+  put("text", variable, scalar, &text);
+  const hid_t a = H5Acreate2(f, "nothing", H5T_NATIVE_DOUBLE, null, H5P_DEFAULT, H5P_DEFAULT);
+  H5Aclose(a);
+  for (hid_t id : {scalar, null, array}) H5Sclose(id);
+  H5Tclose(fixed);
+  H5Tclose(variable);
+  BOOST_TEST(H5Fclose(f) >= 0);
+}
+}  // namespace
+
+// Sound files pass (the io tests read sphark's own outputs, the initial-condition tests
+// h5py's); a dataspace size made larger than its message is found in either header version.
+BOOST_FIXTURE_TEST_CASE(root_attribute_check_sizes_each_message, NoLeakedHandles) {
+  using sphark::io::detail::root_attribute_problem;
+  TempDir dir;
+  for (const bool newest : {false, true}) {
+    const std::string path = dir.file(newest ? "v2.h5" : "v1.h5");
+    write_attribute_kinds(path, newest);
+    const auto sound = root_attribute_problem(path);
+    BOOST_TEST(!sound.has_value(), (sound ? *sound : ""));
+    // The 'values' message: its name, then (version 1: 2 bytes of padding after the name of 7)
+    // the sizes of datatype and dataspace sit 4 and 6 bytes after the message's start; the name
+    // is found in the bytes and the dataspace size is the 2 bytes before the name (version 1 and
+    // 2: the name starts 8 bytes into the message; version 3, libhdf5's newest, 9).
+    std::string bytes = file_bytes(path);
+    const std::size_t name = bytes.find(std::string("values") + '\0');
+    BOOST_TEST_REQUIRE(name != std::string::npos);
+    const std::size_t message = name - (bytes[name - 9] == 3 ? 9 : 8);
+    const int version = bytes[message];
+    BOOST_TEST_REQUIRE((version >= 1 && version <= 3));
+    bytes[message + 6] = static_cast<char>(0xff);  // the dataspace size: 0x..ff bytes
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+    const auto problem = root_attribute_problem(path);
+    BOOST_TEST_REQUIRE(problem.has_value());
+    BOOST_TEST(contains(*problem, "the root group's attribute message at byte"), *problem);
+    BOOST_TEST(contains(*problem, "(libhdf5 would read past it)"), *problem);
+  }
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -8,6 +8,7 @@
 
 #include "commands.hpp"
 #include "options.hpp"
+#include "sphark/io/isolated_read.hpp"
 #include "sphark/run.hpp"
 
 namespace {
@@ -46,6 +47,9 @@ int main(int argc, char** argv) {
   // The last resort: every expected failure has its own message and status in its command;
   // anything else (out of memory, a bug) still ends with one line and a documented status,
   // never with std::terminate's abort.
+  // A corrupt restart or initial-condition file can crash libhdf5 inside its own calls: the
+  // command reads such files in a child process first (isolated_read.hpp).
+  sphark::io::set_isolated_reads(true);
   try {
     return sphark_main(argc, argv);
   } catch (const std::bad_alloc&) {

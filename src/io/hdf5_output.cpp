@@ -30,6 +30,8 @@
 #include <utility>
 
 #include "global_heap.hpp"
+#include "isolated_read.hpp"
+#include "root_header.hpp"
 #include "output_files.hpp"
 #include "quiet_hdf5.hpp"
 #include "xdmf.hpp"
@@ -87,6 +89,18 @@ class Ctx {
   }
 
   const std::string& file() const { return file_; }
+
+  // Before libhdf5 opens the file: its root group's attribute messages, which libhdf5 decodes
+  // without bounds (root_header.hpp), sized from the file's bytes; an unsound one refuses it.
+  void check_root_attributes() const {
+    std::optional<std::string> problem;
+    try {
+      problem = detail::root_attribute_problem(file_);
+    } catch (const std::exception& e) {
+      fail_plain(e.what());
+    }
+    if (problem) fail_plain(*problem + ": the file is corrupt");
+  }
 
   // Before the first variable-length string is read from the file (read_string_attribute):
   // its global heap is checked once, and a corrupt one refused naming `what` was to be read.
@@ -1109,7 +1123,8 @@ const std::string& SnapshotWriter::xdmf_path() const {
 // =======================================================================================
 // Reader
 
-OutputFile read_output(const std::string& path) {
+namespace {
+OutputFile read_output_here(const std::string& path) {
   QuietHdf5 quiet;
   const Ctx ctx(path);
   std::error_code ec;
@@ -1122,6 +1137,7 @@ OutputFile read_output(const std::string& path) {
 #endif
   if (is_hdf5 < 0) ctx.fail("cannot read the file");
   if (is_hdf5 == 0) ctx.fail_plain("not an HDF5 file");
+  ctx.check_root_attributes();
   Handle file(ctx, H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose,
               "cannot open the file");
   const hid_t f = file.get();
@@ -1204,6 +1220,14 @@ OutputFile read_output(const std::string& path) {
 
   if (file.close() < 0) ctx.fail("cannot close the file");
   return out;
+}
+}  // namespace
+
+OutputFile read_output(const std::string& path) {
+  // include/sphark/io/isolated_read.hpp: with isolated reads on (the command), a child reads
+  // the file first, and its failure (a message, a crash, no end) is this call's.
+  return detail::read_isolated(path, "sphark::io: '" + path + "'", [&] { return read_output_here(path); },
+                               [](const std::string& problem) -> void { throw std::runtime_error(problem); });
 }
 
 }  // namespace sphark::io

@@ -9,6 +9,8 @@
 
 #include "sphark/scene.hpp"
 
+#include "isolated_read.hpp"
+#include "root_header.hpp"
 #include "quiet_hdf5.hpp"
 
 namespace sphark::io {
@@ -165,7 +167,8 @@ InitialParticles read_sphark(const std::string& path, long snapshot, int dimensi
 
 }  // namespace
 
-InitialParticles read_initial_particles(const std::string& path, long snapshot, int dimension, const std::string& where) {
+namespace {
+InitialParticles read_here(const std::string& path, long snapshot, int dimension, const std::string& where) {
   const QuietHdf5 silence;  // quiet_hdf5.hpp: our own messages instead of HDF5's stack
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw CaseError(where + ": no such file");
@@ -175,6 +178,14 @@ InitialParticles read_initial_particles(const std::string& path, long snapshot, 
   const htri_t is_hdf5 = H5Fis_hdf5(path.c_str());
 #endif
   if (is_hdf5 <= 0) throw CaseError(where + ": not an HDF5 file");
+  // root_header.hpp: the root attributes libhdf5 decodes without bounds, checked first.
+  std::optional<std::string> problem;
+  try {
+    problem = detail::root_attribute_problem(path);
+  } catch (const std::exception& e) {
+    throw CaseError(where + ": " + e.what());
+  }
+  if (problem) throw CaseError(where + ": " + *problem + ": the file is corrupt");
   bool sphark = false;
   {
     const Id<H5Fclose> file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT));
@@ -185,6 +196,13 @@ InitialParticles read_initial_particles(const std::string& path, long snapshot, 
     if (!sphark) return read_minimal(file.get(), dimension, where);
   }
   return read_sphark(path, snapshot, dimension, where);
+}
+}  // namespace
+
+InitialParticles read_initial_particles(const std::string& path, long snapshot, int dimension, const std::string& where) {
+  // isolated_read.hpp: with isolated reads on (the command), a child reads the file first.
+  return detail::read_isolated(path, where, [&] { return read_here(path, snapshot, dimension, where); },
+                               [](const std::string& problem) -> void { throw CaseError(problem); });
 }
 
 }  // namespace sphark::io

@@ -5,8 +5,11 @@ command, and the restart of an older sphark's output (variable-length string att
     cli_fuzz_tests.py SPHARK_EXE SOURCE_DIR TEST_NAME
 
 TEST_NAME: huge_allocation (a corrupt file on which libhdf5 asks for 1.27 TB: exit 2 and one
-line, nothing of HDF5's after it), vlen_heap_hang (a corrupt global heap on which libhdf5 loops:
-exit 2 in time, naming the attribute and the collection), old_output_restarts (an output whose
+line naming the root header's chunk past the file's end, nothing of HDF5's after it), vlen_heap_hang (a corrupt global heap on which libhdf5 loops:
+exit 2 in time, naming the attribute and the collection), attribute_overflow (a root attribute
+message whose dataspace runs past it, which libhdf5 decodes past its buffer: exit 2 naming the
+message, before libhdf5 opens the file), free_list_leak (a corrupt object header on which libhdf5
+loses memory, as an [initial] file: exit 2 and one line), old_output_restarts (an output whose
 string attributes are variable-length, as sphark wrote them before, restarts as the same file
 with fixed-length ones does). Each test works in a fresh temporary directory and exits 1 with a
 message on the first failure. Needs Debian's /usr/bin/python3 with h5py and numpy.
@@ -56,13 +59,43 @@ def refused_restart(tmp, finding, expected):
 
 
 def test_huge_allocation(tmp):
-    refused_restart(tmp, "hdf5_huge_allocation.fuzz", ["cannot open the file: memory allocation failed"])
+    # Refused by sphark's check of the root group's object header before libhdf5 opens the file
+    # (libhdf5 alone asked for the chunk's 1.27 TB and lost memory on its error path).
+    refused_restart(tmp, "hdf5_huge_allocation.fuzz",
+                    ["the root group's object header states a chunk of", "past the file's end", "the file is corrupt"])
 
 
 def test_vlen_heap_hang(tmp):
     refused_restart(tmp, "hdf5_vlen_heap_hang.fuzz",
                     ["attribute 'format' of '/' (a variable-length string", "is not read",
                      "the global heap collection at byte 2048 has an empty free-space entry at byte 2080"])
+
+
+def test_attribute_overflow(tmp):
+    refused_restart(tmp, "hdf5_attribute_overflow.fuzz",
+                    ["the root group's attribute message at byte 872 states a name of 10, a datatype of 12 and "
+                     "a dataspace of 16648 bytes in 56 (libhdf5 would read past it): the file is corrupt"])
+
+
+def test_free_list_leak(tmp):
+    """As an [initial] file (the fuzzer fed it to the initial-condition reader): refused in one line
+    naming the key and the dataset; the command read it in a child first (isolated reads), so what
+    libhdf5 lost there went with the child (LeakSanitizer saw it in-process: README of findings)."""
+    finding = "hdf5_free_list_leak.fuzz"
+    shutil.copyfile(os.path.join(FINDINGS, finding), os.path.join(tmp, "ics.h5"))
+    with open(os.path.join(tmp, "ics.toml"), "w") as f:
+        f.write('dimension = 1\n[domain]\nmin = [-0.5]\nmax = [0.5]\n[initial]\nfile = "ics.h5"\n'
+                "[output]\ntimes = [0.01]\n")
+    code, _, err = run(["ics.toml", "-q", "-o", "out.h5"], tmp, timeout=60)
+    lines = err.splitlines()
+    if code != 2 or len(lines) != 1:
+        fail("%s: exit %d and %d lines (2 and one expected): %s" % (finding, code, len(lines), err))
+    for text in ['ics.toml:6: initial.file = "ics.h5": ', "/position"]:
+        if text not in lines[0]:
+            fail("%s: message lacks %r: %s" % (finding, text, lines[0]))
+    if "HDF5" in err or os.path.exists(os.path.join(tmp, "out.h5")):
+        fail("%s: HDF5's own output on stderr, or an output made: %s" % (finding, err))
+    print(lines[0])
 
 
 def make_variable_length(path):

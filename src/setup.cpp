@@ -274,7 +274,8 @@ double memory_available() {
 
 // The memory the set-up and the run will need against MemAvailable (plan.particles set).
 void check_memory(const Scene& scene, SetupPlan& plan) {
-  const double n = static_cast<double>(plan.particles);
+  const double n = std::max(static_cast<double>(plan.particles), plan.peak_particles);
+  const bool inflow = n > static_cast<double>(plan.particles);  // the inflow's gas decides it
   plan.bytes_per_particle = bytes_per_particle(scene);
   plan.bytes = n * plan.bytes_per_particle;
   plan.available = memory_available();
@@ -282,12 +283,13 @@ void check_memory(const Scene& scene, SetupPlan& plan) {
   const double address_space = static_cast<double>(std::numeric_limits<std::size_t>::max()) / 16.0;
   const double limit = plan.available > 0.0 ? plan.available : address_space;
   if (!(plan.bytes <= limit))
-    throw CaseError("particles.count = " + num(static_cast<double>(scene.particle_count)) + ": the set-up needs about " +
-                    num(plan.bytes) + " bytes (" + num(n) + " particles x " + num(plan.bytes_per_particle) +
+    throw CaseError((inflow ? "boundary.inflow.density = " + num(scene.inflow.density) + ": the domain filled with the inflow's gas"
+                            : "particles.count = " + num(static_cast<double>(scene.particle_count)) + ": the set-up") +
+                    " needs about " + num(plan.bytes) + " bytes (" + num(n) + " particles x " + num(plan.bytes_per_particle) +
                     " bytes for the state, the integrator's vectors and the neighbour search), more than the " +
                     (plan.available > 0.0 ? num(plan.available) + " bytes available (MemAvailable, /proc/meminfo)"
                                           : num(address_space) + " bytes a process can address") +
-                    "; lower particles.count");
+                    (inflow ? "; lower boundary.inflow.density or particles.count" : "; lower particles.count"));
 }
 
 // The checks that follow the spacing, common to regions and disks: h, the kernel support, the
@@ -368,6 +370,27 @@ void check_plan(const Scene& scene, SetupPlan& plan, bool at_rest_without_force,
                     "); raise integrator.max_steps or change those keys");
 }
 
+// The inflow zone's particles (the gas's mass m, at boundary.inflow.density; lattice.cpp
+// zone_spacing) against the run's constant h: the kernel support must reach the next one, or
+// the zone is not a continuum (the gas leaks away between particles that come once in many
+// steps), and their neighbours must stay within what check_plan allows the gas.
+void check_inflow_zone(const Scene& scene, const SetupPlan& plan) {
+  const int D = scene.dimension;
+  const KernelInfo& k = kernel_info(scene.kernel);
+  const double rho = scene.inflow.density, spacing = std::pow(plan.mass / rho, 1.0 / D), support = k.support * plan.h;
+  const std::string head = "boundary.inflow.density = " + num(rho) + ": the inflow zone's particles (the gas's mass m = " +
+                           num(plan.mass) + ") are " + num(spacing) + " apart";
+  if (!(support > spacing))
+    throw CaseError(head + ", beyond the kernel support " + num(support) + " (h = " + num(plan.h) +
+                    "): the inflow would not be resolved; boundary.inflow.density must be above m / support^D = " +
+                    num(plan.mass / std::pow(support, D)) + " (or raise particles.h_factor)");
+  const double ratio = support / spacing;
+  const double neighbours = D == 1 ? 2.0 * ratio : D == 2 ? std::numbers::pi * ratio * ratio : 4.0 / 3.0 * std::numbers::pi * ratio * ratio * ratio;
+  if (!(neighbours <= max_neighbours))
+    throw CaseError(head + ": each would have about " + num(neighbours) + " neighbours within the kernel support " + num(support) +
+                    ", more than " + num(max_neighbours) + "; lower boundary.inflow.density towards the gas's");
+}
+
 SetupPlan plan_regions(const Scene& scene) {
   const int dim = scene.dimension;
   if (scene.regions.empty()) throw CaseError("the case has no gas region");
@@ -415,6 +438,15 @@ SetupPlan plan_regions(const Scene& scene) {
   }
   // (std::size_t holds ~1.8e19; a larger total is refused by the memory check anyway.)
   plan.particles = total < 1e19 ? static_cast<std::size_t>(total) : std::numeric_limits<std::size_t>::max();
+  // An inflow boundary fills the domain, in time, with gas of its density at the gas's mass m:
+  // the run will hold up to the domain's volume x boundary.inflow.density / m particles (or the
+  // initial ones, if more); the memory check counts those.
+  plan.peak_particles = total;
+  if (scene.has(BoundaryKind::inflow)) {
+    double domain = 1.0;
+    for (int d = 0; d < dim; ++d) domain *= scene.domain_max[d] - scene.domain_min[d];
+    plan.peak_particles = std::max(total, domain * scene.inflow.density / plan.mass);
+  }
   // The memory first: it bounds the counts, so the lattice below fits a long.
   check_memory(scene, plan);
   plan.counts = lattice_counts(scene, plan.mass);
@@ -484,6 +516,7 @@ SetupPlan plan_regions(const Scene& scene) {
     interior = all;
   }
   check_plan(scene, plan, forceless, interior);
+  if (scene.has(BoundaryKind::inflow)) check_inflow_zone(scene, plan);
   return plan;
 }
 

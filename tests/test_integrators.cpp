@@ -424,4 +424,18 @@ BOOST_AUTO_TEST_CASE(cvode_adams_error_follows_rtol_and_the_cfl_cap) {
   BOOST_TEST(in->counters().stability_limited > in->counters().accuracy_limited);
 }
 
+// The settings in a description read as given (%g): std::to_string's 6 decimals printed
+// K = 1e-300 and rtol = 1e-10 as 0.000000.
+BOOST_AUTO_TEST_CASE(descriptions_print_the_settings) {
+  LinearOde ode({-1.0}, 0.1);
+  BOOST_TEST(make_integrator(rk2(0.3), ode, std::vector<double>{1.0})->description() == "rk2 (explicit midpoint (13)-(21), K = 0.3)");
+  BOOST_TEST(make_integrator(rk2(1e-300), ode, std::vector<double>{1.0})->description() ==
+             "rk2 (explicit midpoint (13)-(21), K = 1e-300)");
+  for (const IntegratorMethod m : {IntegratorMethod::arkode, IntegratorMethod::cvode}) {
+    const std::string d = make_integrator(adaptive(m, "ARKODE_HEUN_EULER_2_1_2", 1e-10), ode, std::vector<double>{1.0})->description();
+    BOOST_TEST(d.find("rtol=1e-10 atol=1e-13") != std::string::npos, d);
+    BOOST_TEST(d.find("K=0.3") != std::string::npos, d);
+  }
+}
+
 BOOST_AUTO_TEST_SUITE_END()

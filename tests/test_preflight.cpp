@@ -150,6 +150,25 @@ BOOST_AUTO_TEST_CASE(smoothing_length) {
   }
 }
 
+// The inflow zone's particles carry the gas's mass at boundary.inflow.density: too light and they
+// are farther apart than the kernel reaches (the run ended "done" with the gas leaked away),
+// too dense and they have more neighbours than the gas may, or fill the domain beyond the
+// memory. 1D channel: m = 0.01, h = 0.013, support 0.026; m/support = 0.385 is the least.
+BOOST_AUTO_TEST_CASE(inflow_zone) {
+  const std::string channel = testing::source_path("cases/channel_subsonic_1d.toml");
+  check_refused(channel, {"boundary.inflow.density=0.001"},
+                {"boundary.inflow.density = 0.001:", "are 10 apart", "beyond the kernel support 0.026", "above m / support^D = 0.3846"});
+  check_refused(channel, {"boundary.inflow.density=0.3"}, {"boundary.inflow.density = 0.3:", "beyond the kernel support"});
+  // 2.5e4: 4e-7 apart, ~1.3e5 neighbours; the domain then holds 5e6 particles (~1.8 GB: below
+  // the memory of any machine that runs the tests, so the neighbour check is the one that speaks).
+  check_refused(channel, {"boundary.inflow.density=25000", "boundary.inflow.pressure=15000"},
+                {"boundary.inflow.density = 2.5e+04:", "neighbours", "more than 1e+05"});
+  check_refused(channel, {"boundary.inflow.density=1e9", "boundary.inflow.pressure=6e8"},
+                {"boundary.inflow.density = 1e+09: the domain filled with the inflow's gas", "MemAvailable",
+                 "lower boundary.inflow.density"});
+  BOOST_TEST(refusal(channel, {"boundary.inflow.density=0.4"}).empty());  // just above the least
+}
+
 // Accepted values that made a run practically endless: refused with the estimate of the steps,
 // the key to raise and the inputs of the estimate.
 BOOST_AUTO_TEST_CASE(steps_against_max_steps) {

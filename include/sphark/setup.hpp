@@ -48,13 +48,16 @@ struct InitialConditions {
 // before the output is created (plan_setup). Every figure follows from the scene alone.
 struct SetupPlan {
   std::size_t particles = 0;  // gas particles the set-up will place (the lattice total, N for a disk)
+  // The most gas particles the run will hold: `particles`, or with an inflow boundary the domain
+  // filled at boundary.inflow.density (its volume × that density / m), if more.
+  double peak_particles = 0.0;
   double mass = 0.0;          // nominal particle mass m = M / N
   double spacing = 0.0;       // Δx_max (regions) or Δ(R) (disk)
   double spacing_min = 0.0;   // the smallest spacing (the densest region, the disk's centre)
   double h = 0.0;             // h_factor × spacing
   double neighbours = 0.0;    // particles within one kernel support at spacing_min (the most any has)
   double bytes_per_particle = 0.0;
-  double bytes = 0.0;         // estimated memory of the run: particles × bytes_per_particle
+  double bytes = 0.0;         // estimated memory of the run: peak_particles × bytes_per_particle
   double available = 0.0;     // MemAvailable of /proc/meminfo in bytes (0: unknown, not compared)
   // An upper estimate of the first CFL step (22)–(24): K min(h / (c_max (1 + 1.2 α)), sqrt(h/|g|)),
   // c_max the largest initial sound speed and g the uniform external acceleration (the actual

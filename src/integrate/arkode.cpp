@@ -219,8 +219,8 @@ class Arkode final : public Integrator {
  public:
   std::string description() const override {
     return "arkode " + std::string(adaptive_ ? "adaptive" : "fixed") + " " + table_name_ +
-           (adaptive_ ? " rtol=" + std::to_string(settings_.rtol) + " atol=" + std::to_string(settings_.atol) : "") +
-           " K=" + std::to_string(settings_.courant_number);
+           (adaptive_ ? " rtol=" + integrator_setting(settings_.rtol) + " atol=" + integrator_setting(settings_.atol) : "") +
+           " K=" + integrator_setting(settings_.courant_number);
   }
 
  private:

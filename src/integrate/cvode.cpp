@@ -103,8 +103,8 @@ class Cvode final : public Integrator {
   }
 
   std::string description() const override {
-    return "cvode adams (fixed-point) rtol=" + std::to_string(settings_.rtol) + " atol=" + std::to_string(settings_.atol) +
-           " K=" + std::to_string(settings_.courant_number);
+    return "cvode adams (fixed-point) rtol=" + integrator_setting(settings_.rtol) + " atol=" + integrator_setting(settings_.atol) +
+           " K=" + integrator_setting(settings_.courant_number);
   }
 
  private:

@@ -1,6 +1,7 @@
 #include "sphark/integrate/integrator.hpp"
 
 #include <algorithm>
+#include <cstdio>
 
 namespace sphark {
 
@@ -46,6 +47,12 @@ std::unique_ptr<Integrator> make_integrator(const IntegratorSettings& settings, 
     case IntegratorMethod::cvode: return make_cvode(settings, system, y0, t0, std::move(vectors));
   }
   throw std::invalid_argument("unknown integrator method");
+}
+
+std::string integrator_setting(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.6g", v);
+  return buf;
 }
 
 }  // namespace sphark

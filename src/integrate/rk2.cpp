@@ -39,7 +39,7 @@ class Rk2 final : public Integrator {
 
   IntegratorCounters counters() const override { return counters_; }
   std::string description() const override {
-    return "rk2 (explicit midpoint (13)-(21), K = " + std::to_string(courant_number_) + ")";
+    return "rk2 (explicit midpoint (13)-(21), K = " + integrator_setting(courant_number_) + ")";
   }
 
  private:

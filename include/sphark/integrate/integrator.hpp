@@ -102,4 +102,8 @@ std::unique_ptr<Integrator> make_cvode(const IntegratorSettings& settings, OdeSy
 // Valid ERK table names (SUNDIALS names plus "midpoint").
 const std::vector<std::string>& erk_table_names();
 
+// A setting as the integrators' names write it: %g with 6 digits (K = 0.3, rtol = 1e-10; the
+// fixed 6 decimals of std::to_string printed 1e-300 and 1e-10 as 0.000000).
+std::string integrator_setting(double v);
+
 }  // namespace sphark

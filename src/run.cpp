@@ -549,11 +549,8 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
   // --quiet silences progress and the summary, never an error.
   if (!log && opt.log && summary.failed) *opt.log << "sphark: FAILED: " << summary.error << "\n";
   if (log) {
-    double p0 = 0.0, dp = 0.0;
-    for (int d = 0; d < 3; ++d) {
-      p0 += std::abs(summary.initial.momentum[d]);
-      dp = std::max(dp, std::abs(summary.final.momentum[d] - summary.initial.momentum[d]));
-    }
+    double dp = 0.0;  // the largest change of a momentum component
+    for (int d = 0; d < 3; ++d) dp = std::max(dp, std::abs(summary.final.momentum[d] - summary.initial.momentum[d]));
     *log << "sphark: " << (summary.failed ? "FAILED: " + summary.error + "\n        " : "done: ") << summary.counters.steps
          << " steps, " << summary.counters.rhs_evaluations << " Rhs evaluations, " << std::setprecision(3)
          << summary.wall_seconds << " s wall; mass error "

@@ -29,7 +29,8 @@
 #include "sphark/io/hdf5_output.hpp"
 #include "sphark/io/isolated_read.hpp"
 #include "../src/io/isolated_read.hpp"  // the child of isolated reads, tested alone
-#include "../src/io/root_header.hpp"    // the root attribute check, on hand-made files
+#include "../src/io/global_heap.hpp"      // the global heap check, on the fuzzer's file
+#include "../src/io/object_headers.hpp"    // the root attribute check, on hand-made files
 
 namespace fs = std::filesystem;
 using namespace sphark::io;
@@ -977,13 +978,18 @@ BOOST_FIXTURE_TEST_CASE(corrupt_global_heap_is_refused, NoLeakedHandles, *boost:
   BOOST_TEST(contains(msg, "an empty free-space entry at byte " + std::to_string(first_entry)), msg);
 }
 
-// The fuzzer's input itself (tests/fuzz/findings/README.md): refused, not a hang.
+// The fuzzer's input itself (tests/fuzz/findings/README.md): refused, not a hang. The mutation
+// also emptied a symbol table node of the root group (libhdf5: "bad symbol table node
+// signature"), which the walk of the object headers finds first; the global heap's check, which
+// guarded the first read of a variable-length string, still finds the heap's empty entry.
 BOOST_FIXTURE_TEST_CASE(fuzz_finding_vlen_heap_hang, NoLeakedHandles, *boost::unit_test::timeout(60)) {
   const std::string path = findings_dir + "hdf5_vlen_heap_hang.fuzz";
   const std::string msg = thrown_message([&] { read_output(path); });
-  BOOST_TEST(contains(msg, "attribute 'format' of '/' (a variable-length string"), msg);
-  BOOST_TEST(contains(msg, "the global heap collection at byte 2048 has an empty free-space entry at byte 2080"), msg);
+  BOOST_TEST(contains(msg, "the object header of '/' (at byte 96): its group's B-tree node at byte 6144 has neither"), msg);
   BOOST_TEST(msg.find('\n') == std::string::npos, msg);
+  const auto heap = sphark::io::detail::global_heap_problem(path);
+  BOOST_TEST_REQUIRE(heap.has_value());
+  BOOST_TEST(*heap == "the global heap collection at byte 2048 has an empty free-space entry at byte 2080, on which libhdf5 would loop forever");
 }
 
 // Isolated reads (include/sphark/io/isolated_read.hpp): what happens to the child is answered
@@ -1046,10 +1052,21 @@ BOOST_FIXTURE_TEST_CASE(isolated_read_output_is_the_plain_one, NoLeakedHandles, 
 BOOST_FIXTURE_TEST_CASE(fuzz_finding_attribute_overflow, NoLeakedHandles) {
   const std::string path = findings_dir + "hdf5_attribute_overflow.fuzz";
   const std::string msg = thrown_message([&] { read_output(path); });
-  BOOST_TEST(contains(msg, "the root group's attribute message at byte 872 states a name of 10, a datatype of 12 and "
+  BOOST_TEST(contains(msg, "the object header of '/' (at byte 96): the attribute message at byte 872 states a name of 10, a datatype of 12 and "
                            "a dataspace of 16648 bytes in 56 (libhdf5 would read past it): the file is corrupt"),
              msg);
   BOOST_TEST(msg.find('\n') == std::string::npos, msg);
+}
+
+// The fuzzer's input of 2026-12-19: an attribute message of version 109 in a boundary side's
+// group, on which libhdf5 (H5Aiterate2) fails and its clean-up (H5A__close) crashes. Refused by
+// the walk, naming the object, before libhdf5 opens the file.
+BOOST_FIXTURE_TEST_CASE(fuzz_finding_attribute_release_crash, NoLeakedHandles) {
+  const std::string path = findings_dir + "hdf5_attribute_release_crash.fuzz";
+  const std::string msg = thrown_message([&] { read_output(path); });
+  BOOST_TEST(contains(msg, "the object header of '/snapshots/000000/boundary/sides/x_max' (at byte 25168): the attribute "
+                           "message at byte 32992 has version 109 (1 to 3 expected)"),
+             msg);
 }
 
 namespace {
@@ -1081,6 +1098,13 @@ void write_attribute_kinds(const std::string& path, bool newest) {
   put("text", variable, scalar, &text);
   const hid_t a = H5Acreate2(f, "nothing", H5T_NATIVE_DOUBLE, null, H5P_DEFAULT, H5P_DEFAULT);
   H5Aclose(a);
+  // A group below the root with an attribute of its own: found through the root's symbol table
+  // (version 1) or its link messages (version 2).
+  const hid_t g = H5Gcreate2(f, "inner", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const hid_t ga = H5Acreate2(g, "deeper", H5T_NATIVE_DOUBLE, array, H5P_DEFAULT, H5P_DEFAULT);
+  BOOST_TEST(H5Awrite(ga, H5T_NATIVE_DOUBLE, values) >= 0);
+  H5Aclose(ga);
+  H5Gclose(g);
   for (hid_t id : {scalar, null, array}) H5Sclose(id);
   H5Tclose(fixed);
   H5Tclose(variable);
@@ -1089,32 +1113,34 @@ void write_attribute_kinds(const std::string& path, bool newest) {
 }  // namespace
 
 // Sound files pass (the io tests read sphark's own outputs, the initial-condition tests
-// h5py's); a dataspace size made larger than its message is found in either header version.
-BOOST_FIXTURE_TEST_CASE(root_attribute_check_sizes_each_message, NoLeakedHandles) {
-  using sphark::io::detail::root_attribute_problem;
+// h5py's); a dataspace size made larger than its message is found in either header version,
+// at the root and in a group below it.
+BOOST_FIXTURE_TEST_CASE(attribute_check_sizes_each_message, NoLeakedHandles) {
+  using sphark::io::detail::attribute_problem;
   TempDir dir;
-  for (const bool newest : {false, true}) {
-    const std::string path = dir.file(newest ? "v2.h5" : "v1.h5");
-    write_attribute_kinds(path, newest);
-    const auto sound = root_attribute_problem(path);
-    BOOST_TEST(!sound.has_value(), (sound ? *sound : ""));
-    // The 'values' message: its name, then (version 1: 2 bytes of padding after the name of 7)
-    // the sizes of datatype and dataspace sit 4 and 6 bytes after the message's start; the name
-    // is found in the bytes and the dataspace size is the 2 bytes before the name (version 1 and
-    // 2: the name starts 8 bytes into the message; version 3, libhdf5's newest, 9).
-    std::string bytes = file_bytes(path);
-    const std::size_t name = bytes.find(std::string("values") + '\0');
-    BOOST_TEST_REQUIRE(name != std::string::npos);
-    const std::size_t message = name - (bytes[name - 9] == 3 ? 9 : 8);
-    const int version = bytes[message];
-    BOOST_TEST_REQUIRE((version >= 1 && version <= 3));
-    bytes[message + 6] = static_cast<char>(0xff);  // the dataspace size: 0x..ff bytes
-    std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
-    const auto problem = root_attribute_problem(path);
-    BOOST_TEST_REQUIRE(problem.has_value());
-    BOOST_TEST(contains(*problem, "the root group's attribute message at byte"), *problem);
-    BOOST_TEST(contains(*problem, "(libhdf5 would read past it)"), *problem);
-  }
+  for (const bool newest : {false, true})
+    for (const std::string& target : {std::string("values"), std::string("deeper")}) {
+      const std::string path = dir.file(newest ? "v2.h5" : "v1.h5");
+      write_attribute_kinds(path, newest);
+      const auto sound = attribute_problem(path);
+      BOOST_TEST(!sound.has_value(), (sound ? *sound : ""));
+      // The message starts 8 bytes before its name (versions 1 and 2; 9 in version 3, libhdf5's
+      // newest), its dataspace size 6 bytes after its start: made 0x..ff, past the message.
+      std::string bytes = file_bytes(path);
+      const std::size_t name = bytes.find(target + '\0');
+      BOOST_TEST_REQUIRE(name != std::string::npos);
+      const std::size_t message = name - (bytes[name - 9] == 3 ? 9 : 8);
+      const int version = bytes[message];
+      BOOST_TEST_REQUIRE((version >= 1 && version <= 3));
+      bytes[message + 6] = static_cast<char>(0xff);
+      std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+      const auto problem = attribute_problem(path);
+      BOOST_TEST_REQUIRE(problem.has_value());
+      const std::string object = target == "values" ? "/" : "/inner";
+      BOOST_TEST(contains(*problem, "the object header of '" + object + "' (at byte "), *problem);
+      BOOST_TEST(contains(*problem, "): the attribute message at byte"), *problem);
+      BOOST_TEST(contains(*problem, "(libhdf5 would read past it)"), *problem);
+    }
 }
 
 BOOST_AUTO_TEST_SUITE_END()

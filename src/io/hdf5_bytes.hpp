@@ -1,7 +1,7 @@
 #pragma once
 // Internal to src/io: reading an HDF5 file's own bytes (HDF5 file format specification), for
 // the checks that sphark makes before libhdf5 parses a file that may be corrupt: the global
-// heap (global_heap.cpp) and the root group's attribute messages (root_header.cpp).
+// heap (global_heap.cpp) and the objects' attribute messages (object_headers.cpp).
 #include <array>
 #include <cstdint>
 #include <cstring>

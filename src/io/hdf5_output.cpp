@@ -31,7 +31,7 @@
 
 #include "global_heap.hpp"
 #include "isolated_read.hpp"
-#include "root_header.hpp"
+#include "object_headers.hpp"
 #include "output_files.hpp"
 #include "quiet_hdf5.hpp"
 #include "xdmf.hpp"
@@ -90,12 +90,12 @@ class Ctx {
 
   const std::string& file() const { return file_; }
 
-  // Before libhdf5 opens the file: its root group's attribute messages, which libhdf5 decodes
-  // without bounds (root_header.hpp), sized from the file's bytes; an unsound one refuses it.
+  // Before libhdf5 opens the file: its objects' attribute messages, which libhdf5 decodes
+  // without bounds (object_headers.hpp), sized from the file's bytes; an unsound one refuses it.
   void check_root_attributes() const {
     std::optional<std::string> problem;
     try {
-      problem = detail::root_attribute_problem(file_);
+      problem = detail::attribute_problem(file_);
     } catch (const std::exception& e) {
       fail_plain(e.what());
     }

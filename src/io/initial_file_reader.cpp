@@ -10,7 +10,7 @@
 #include "sphark/scene.hpp"
 
 #include "isolated_read.hpp"
-#include "root_header.hpp"
+#include "object_headers.hpp"
 #include "quiet_hdf5.hpp"
 
 namespace sphark::io {
@@ -178,10 +178,10 @@ InitialParticles read_here(const std::string& path, long snapshot, int dimension
   const htri_t is_hdf5 = H5Fis_hdf5(path.c_str());
 #endif
   if (is_hdf5 <= 0) throw CaseError(where + ": not an HDF5 file");
-  // root_header.hpp: the root attributes libhdf5 decodes without bounds, checked first.
+  // object_headers.hpp: the attributes libhdf5 decodes without bounds, checked first.
   std::optional<std::string> problem;
   try {
-    problem = detail::root_attribute_problem(path);
+    problem = detail::attribute_problem(path);
   } catch (const std::exception& e) {
     throw CaseError(where + ": " + e.what());
   }

@@ -5,10 +5,11 @@ command, and the restart of an older sphark's output (variable-length string att
     cli_fuzz_tests.py SPHARK_EXE SOURCE_DIR TEST_NAME
 
 TEST_NAME: huge_allocation (a corrupt file on which libhdf5 asks for 1.27 TB: exit 2 and one
-line naming the root header's chunk past the file's end, nothing of HDF5's after it), vlen_heap_hang (a corrupt global heap on which libhdf5 loops:
-exit 2 in time, naming the attribute and the collection), attribute_overflow (a root attribute
+line naming the root group's chunk past the file's end, nothing of HDF5's after it), vlen_heap_hang (a corrupt global heap on which libhdf5 loops, and
+a symbol table node emptied: exit 2 in time, naming the node), attribute_overflow (a root attribute
 message whose dataspace runs past it, which libhdf5 decodes past its buffer: exit 2 naming the
-message, before libhdf5 opens the file), free_list_leak (a corrupt object header on which libhdf5
+message, before libhdf5 opens the file), attribute_release_crash (an attribute message of an
+unknown version in a boundary group, on which libhdf5's clean-up crashes: exit 2 naming it), free_list_leak (a corrupt object header on which libhdf5
 loses memory, as an [initial] file: exit 2 and one line), old_output_restarts (an output whose
 string attributes are variable-length, as sphark wrote them before, restarts as the same file
 with fixed-length ones does). Each test works in a fresh temporary directory and exits 1 with a
@@ -62,25 +63,34 @@ def test_huge_allocation(tmp):
     # Refused by sphark's check of the root group's object header before libhdf5 opens the file
     # (libhdf5 alone asked for the chunk's 1.27 TB and lost memory on its error path).
     refused_restart(tmp, "hdf5_huge_allocation.fuzz",
-                    ["the root group's object header states a chunk of", "past the file's end", "the file is corrupt"])
+                    ["the object header of '/' (at byte 96) states a chunk of 1271310319616 bytes", "past the file's end",
+                     "the file is corrupt"])
 
 
 def test_vlen_heap_hang(tmp):
+    # The mutation also emptied a symbol table node: the walk of the object headers refuses the
+    # file first (io/fuzz_finding_vlen_heap_hang checks that the heap's check still finds the heap).
     refused_restart(tmp, "hdf5_vlen_heap_hang.fuzz",
-                    ["attribute 'format' of '/' (a variable-length string", "is not read",
-                     "the global heap collection at byte 2048 has an empty free-space entry at byte 2080"])
+                    ["the object header of '/' (at byte 96): its group's B-tree node at byte 6144 has neither"])
 
 
 def test_attribute_overflow(tmp):
     refused_restart(tmp, "hdf5_attribute_overflow.fuzz",
-                    ["the root group's attribute message at byte 872 states a name of 10, a datatype of 12 and "
+                    ["the object header of '/' (at byte 96): the attribute message at byte 872 states a name of 10, a datatype of 12 and "
                      "a dataspace of 16648 bytes in 56 (libhdf5 would read past it): the file is corrupt"])
+
+
+def test_attribute_release_crash(tmp):
+    refused_restart(tmp, "hdf5_attribute_release_crash.fuzz",
+                    ["the object header of '/snapshots/000000/boundary/sides/x_max' (at byte 25168): the attribute message "
+                     "at byte 32992 has version 109 (1 to 3 expected)", "the file is corrupt"])
 
 
 def test_free_list_leak(tmp):
     """As an [initial] file (the fuzzer fed it to the initial-condition reader): refused in one line
-    naming the key and the dataset; the command read it in a child first (isolated reads), so what
-    libhdf5 lost there went with the child (LeakSanitizer saw it in-process: README of findings)."""
+    naming the key and the dataset whose object header libhdf5 lost memory on (LeakSanitizer saw
+    it in-process: README of findings); the walk of the object headers refuses it before libhdf5
+    loads that header."""
     finding = "hdf5_free_list_leak.fuzz"
     shutil.copyfile(os.path.join(FINDINGS, finding), os.path.join(tmp, "ics.h5"))
     with open(os.path.join(tmp, "ics.toml"), "w") as f:
@@ -90,7 +100,7 @@ def test_free_list_leak(tmp):
     lines = err.splitlines()
     if code != 2 or len(lines) != 1:
         fail("%s: exit %d and %d lines (2 and one expected): %s" % (finding, code, len(lines), err))
-    for text in ['ics.toml:6: initial.file = "ics.h5": ', "/position"]:
+    for text in ['ics.toml:6: initial.file = "ics.h5": ', "the object header of '/density' (at byte 4096) has version 0"]:
         if text not in lines[0]:
             fail("%s: message lacks %r: %s" % (finding, text, lines[0]))
     if "HDF5" in err or os.path.exists(os.path.join(tmp, "out.h5")):

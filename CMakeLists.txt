@@ -43,12 +43,13 @@ target_link_libraries(sphark
   PRIVATE tomlplusplus::tomlplusplus HDF5::HDF5 ${MUPARSER_LIBRARY})  # targets: exported by name (cmake/install.cmake)
 target_include_directories(sphark PRIVATE ${HDF5_C_INCLUDE_DIRS} ${MUPARSER_INCLUDE_DIR})
 set_target_properties(sphark PROPERTIES POSITION_INDEPENDENT_CODE ON)
-# The pair loops (src/hydro/pair_loop_*.cpp, one file per kernel and instruction set): std::sqrt
+# The pair loops (src/hydro/pair_loop_*.cpp and modern_loop_*.cpp, one file per kernel and instruction set): std::sqrt
 # without its errno path (it blocks vectorisation). The *_avx2.cpp files are the same code for
 # AVX2 + FMA (a target pragma inside, not -mavx2: see src/hydro/pair_traversal.hpp), chosen at
 # run time only on a CPU that has them (__builtin_cpu_supports): the build stays portable, no
 # -march=native.
-file(GLOB SPHARK_PAIR_LOOP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/hydro/pair_loop_*.cpp)
+file(GLOB SPHARK_PAIR_LOOP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/hydro/pair_loop_*.cpp
+     ${PROJECT_SOURCE_DIR}/src/hydro/modern_loop_*.cpp)
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   set_source_files_properties(${SPHARK_PAIR_LOOP_SOURCES} PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
 endif()

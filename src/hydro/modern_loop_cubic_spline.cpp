@@ -1,3 +1,4 @@
-// The modern scheme's pair sums with the cubic_spline kernel (modern_traversal.hpp).
+// The modern scheme's pair sums with the cubic_spline kernel, baseline instruction set (modern_traversal.hpp).
+#define SPHARK_KERNEL_ISA baseline
 #include "modern_traversal.hpp"
-template std::unique_ptr<sphark::hydro::PairLoop> sphark::hydro::modern::make<sphark::CubicSpline>(const sphark::PhysicsParameters&);
+template std::unique_ptr<sphark::hydro::PairLoop> sphark::hydro::baseline::make_modern<sphark::CubicSpline>(const sphark::PhysicsParameters&);

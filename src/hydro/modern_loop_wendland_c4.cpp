@@ -1,3 +1,4 @@
-// The modern scheme's pair sums with the wendland_c4 kernel (modern_traversal.hpp).
+// The modern scheme's pair sums with the wendland_c4 kernel, baseline instruction set (modern_traversal.hpp).
+#define SPHARK_KERNEL_ISA baseline
 #include "modern_traversal.hpp"
-template std::unique_ptr<sphark::hydro::PairLoop> sphark::hydro::modern::make<sphark::WendlandC4>(const sphark::PhysicsParameters&);
+template std::unique_ptr<sphark::hydro::PairLoop> sphark::hydro::baseline::make_modern<sphark::WendlandC4>(const sphark::PhysicsParameters&);

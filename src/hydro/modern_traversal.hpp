@@ -20,38 +20,35 @@
 //     v_u = sqrt(|p_i − p_j| / ρ̄_ij) — the last line of (8');
 //   * the Morris & Monaghan (1997) switch: dα_i/dt = −(α_i − α_min) σ c_i/h_i
 //     + max(−∇·u_i, 0)(α_max − α_i), ∇·u_i = −(dρ_i/dt)/ρ_i, α_max = viscosity.alpha.
-// With constant h, Ω_i = 1 and h_i = h. Every term of a pair is written symmetrically in i ↔ j
-// (each particle sums its own pairs in a fixed order: the gather form, computed from both
-// sides), so Σ m du/dt and Σ m (u·du/dt + dE/dt) vanish to round-off as in the paper's scheme.
+// With constant h, Ω_i = 1 and h_i = h. Every term of a pair is written symmetrically in i ↔ j,
+// so Σ m du/dt and Σ m (u·du/dt + dE/dt) vanish to round-off as in the paper's scheme.
 //
-// Two passes over the pairs (gather form, each particle's own sums: no write conflicts, the
-// same order of every sum for any thread count): (1) Ω_i, ∇·u_i, |∇×u_i| (Balsara); (2) the
-// forces. The cell size follows the largest support of this state (h_max), so the Rhs depends
-// on the state only. Portable code, one compilation for every CPU: this is the accuracy path,
-// not yet the fast one (docs/performance.md).
+// Symmetric traversal, as the paper's (pair_traversal.hpp, whose compaction and two-colour slab
+// schedule it shares: pair_isa.hpp): each unordered pair within support × max(h_i, h_j) is
+// evaluated once, its terms added to both particles, every particle's sums in one fixed order
+// for any thread count. Two passes over the pairs, each a full traversal (pass 2 needs every
+// Ω_j and f_j): (1) Σ m_j ∂W_ij/∂h_i (Ω_i), ∇·u_i and ∇×u_i (Balsara); (2) the forces and the
+// energy. Each pass compacts a particle's half-stencil candidates into a neighbour list (SoA),
+// then one vectorisable loop over the list computes each pair's kernel factors F(r, h_i) and
+// F(r, h_j) once, i's sums and j's terms, and a scalar loop adds j's terms to j. The cell size
+// is the support of the state's largest h (h_max), so the Rhs depends on the state only; a
+// particle's candidates in a neighbour cell are compacted within support × max(h_i, the cell's
+// largest h), a superset of its pairs (the others have F = 0 on both sides: exact zeros, and
+// they are kept out of max μ). Compiled per kernel and instruction set (modern_loop_*.cpp), as
+// the paper's loop.
 #pragma once
-
-#include <omp.h>
-
-#include <algorithm>
-#include <array>
-#include <chrono>
-#include <cmath>
-#include <cstddef>
-#include <cstdint>
+#ifndef SPHARK_KERNEL_ISA
+#error "define SPHARK_KERNEL_ISA before including modern_traversal.hpp"
+#endif
+// Before the target region: shared inline code stays baseline.
 #include <limits>
 #include <memory>
-#include <stdexcept>
-#include <vector>
+#include <string>
 
-#include "pair_loop.hpp"
-#include "sphark/kernels/kernels.hpp"
-#include "sphark/neighbours/cell_list.hpp"
+#include "pair_isa.hpp"
 
-namespace sphark::hydro::modern {
+namespace sphark::hydro::SPHARK_KERNEL_ISA {
 namespace {
-
-using Clock = std::chrono::steady_clock;
 
 // h_i = η (m/ρ)^{1/D}.
 template <int D>
@@ -63,7 +60,7 @@ inline double smoothing_length(double eta, double m, double rho) {
 }
 
 template <int D, class Kernel, bool Periodic>
-class ModernTraversal final : public PairLoop {
+class ModernTraversal final : public PairLoop, private SlabPlan {
  public:
   explicit ModernTraversal(const PhysicsParameters& p) : params_(p) {
     const auto& s = p.scheme;
@@ -79,11 +76,13 @@ class ModernTraversal final : public PairLoop {
     const auto t0 = Clock::now();
     h_max_ = largest_h(in, nthreads);
     cells_.configure(params_.wraps, params_.domain_min, params_.domain_max, Kernel::support * h_max_);
-    cells_.build(in.position, n, nthreads, /*store_coordinates=*/true);
+    cells_.build(in.position, n, nthreads, /*store_coordinates=*/false);
+    plan(cells_, nthreads);
     gather(in, nthreads);
     const auto t1 = Clock::now();
-    first_pass(nthreads);
-    second_pass(nthreads);
+    traverse<1>(nthreads);
+    between_passes(nthreads);
+    traverse<2>(nthreads);
     const auto t2 = Clock::now();
     out.limits = scatter(in, out, nthreads);
     const auto t3 = Clock::now();
@@ -93,23 +92,26 @@ class ModernTraversal final : public PairLoop {
   }
 
  private:
-  // One particle's fields (per-particle arrays are in cell order: gather()).
-  struct Fields {
+  // One particle's fields, in cell order (gather()); record n is the padding neighbour (m = 0,
+  // h = h_max: every pair term with it is exactly 0).
+  struct alignas(64) Fields {
     double v[D];
-    double m, rho, e, p, c, h, alpha;
-    double inv_h, gnorm, dnorm;  // 1/h, σ/h^{D+2}, σ/h^{D+1}
-    double pr2;      // p/(Ω ρ²) after the first pass (p/ρ² before)
-    double f = 1.0;  // Balsara factor
+    double m, h, inv_h;
+    double gnorm, dnorm;  // σ/h^{D+2}, σ/h^{D+1}
+    double rho, p, c, e;
+    double pr2;  // p/(Ω ρ²) after pass 1
+    double af;   // α f (f: the Balsara factor after pass 1); 0 without viscosity
   };
-  struct Sums {
+  // Pass 1's sums: Σ m_j ∂W_ij/∂h_i, Σ m_j F_i u_ij·r_ij, Σ m_j F_i (u_ij × r_ij).
+  static constexpr int curl_components = D == 3 ? 3 : 1;
+  struct Sums1 {
+    double dwdh, div;
+    double curl[curl_components];
+  };
+  // Pass 2's sums: du/dt (9'), dE/dt (8'), max μ.
+  struct Sums2 {
     double a[D];
-    double de, drho, mu_max;
-  };
-  // One neighbour of a particle (collect()).
-  struct Pair {
-    double dx[D];  // r_ij
-    double r, Fi, Fj;
-    std::uint32_t j;
+    double de, mu_max;
   };
 
   // The largest h of the state (the cell size is the support of it).
@@ -128,209 +130,288 @@ class ModernTraversal final : public PairLoop {
     return h_max;
   }
 
-  // Every per-particle array below is in cell order (index k; order()[k] is the state's index):
-  // the neighbours of a cell are then contiguous in memory.
+  // Per-particle fields, coordinates (padded for the compaction) and cleared sums, in cell
+  // order (index k; order()[k] is the state's index).
   void gather(const PairInput& in, int nthreads) {
     const std::size_t n = in.n;
-    f_.resize(n);
-    s_.resize(n);
-    omega_.resize(n);
+    if (f_.size() != n + 1) f_.resize(n + 1);
+    for (auto& x : x_)
+      if (x.size() != n + 8) x.assign(n + 8, 0.0);  // readable past the last (compact())
+    s1_.resize(n);
+    s2_.resize(n);
+    h_.resize(n);
+    drho_.resize(n);
     divv_.resize(n);
+    {
+      Fields& pad = f_[n];
+      pad = Fields{};
+      pad.h = h_max_;
+      pad.inv_h = 1.0 / h_max_;
+      pad.rho = 1.0;
+    }
     const EquationOfState eos = params_.eos;
     const bool adaptive = params_.scheme.adaptive_h;
     const double eta = params_.eta, h0 = params_.h, alpha0 = alpha_max_;
+    const bool viscous = params_.viscosity.enabled;
     const auto& order = cells_.order();
-#pragma omp parallel for num_threads(nthreads) schedule(static)
-    for (std::size_t k = 0; k < n; ++k) {
-      const std::size_t i = order[k];
-      Fields& q = f_[k];
-      for (int d = 0; d < D; ++d) q.v[d] = in.velocity[i * D + d];
-      q.m = in.mass[i];
-      q.rho = in.density[i];
-      q.e = in.energy[i];
-      q.p = eos.pressure(q.rho, q.e);  // (10)
-      q.c = eos.sound_speed_of(q.rho, q.p);
-      q.h = adaptive ? smoothing_length<D>(eta, q.m, q.rho) : h0;
-      q.alpha = in.alpha ? in.alpha[i] : alpha0;
-      q.inv_h = 1.0 / q.h;
-      q.dnorm = Kernel::sigma() / power(q.h, D + 1);
-      q.gnorm = q.dnorm * q.inv_h;
-      q.pr2 = q.p / (q.rho * q.rho);
-      q.f = 1.0;
-    }
-  }
-
-  // The neighbours j ≠ i of particle i (cell order k) within support × max(h_i, h_j), in the
-  // cell list's order, appended to `list` with r_ij, the kernel factors F(r, h_i), F(r, h_j) and
-  // i's ∂W/∂h: pass 1 builds them, pass 2 reads them (one candidate scan per evaluation).
-  void collect(std::size_t k, std::vector<Pair>& list) const {
-    const double hi = f_[k].h;
-    NeighbourSegment<D> seg[CellList<D>::max_segments];
-    const int nseg = cells_.neighbour_segments(cell_index_[k], seg);
-    double xi[D];
-    for (int d = 0; d < D; ++d) xi[d] = cells_.coordinate(d)[k];
-    for (int s = 0; s < nseg; ++s)
-      for (std::uint32_t t = seg[s].begin; t < seg[s].end; ++t) {
-        if (t == k) continue;
-        const std::size_t j = t;
-        Pair q;
-        double r2 = 0.0;
+#pragma omp parallel num_threads(nthreads)
+    for (std::size_t part = omp_get_thread_num(); part + 1 < part_k_.size(); part += omp_get_num_threads())
+      for (std::size_t k = part_k_[part]; k < part_k_[part + 1]; ++k) {
+        const std::size_t i = order[k];
+        Fields& q = f_[k];
         for (int d = 0; d < D; ++d) {
-          q.dx[d] = xi[d] - (cells_.coordinate(d)[t] + (Periodic ? seg[s].shift[d] : 0.0));
-          r2 += q.dx[d] * q.dx[d];
+          x_[d][k] = Periodic ? cells_.wrap(d, in.position[i * D + d]) : in.position[i * D + d];
+          q.v[d] = in.velocity[i * D + d];
         }
-        const double hj = f_[j].h;
-        const double reach = Kernel::support * std::max(hi, hj);
-        if (!(r2 < reach * reach)) continue;
-        q.j = static_cast<std::uint32_t>(j);
-        q.r = std::sqrt(r2);
-        q.Fi = grad_factor(q.r, f_[k]);
-        q.Fj = grad_factor(q.r, f_[j]);
-        list.push_back(q);
+        q.m = in.mass[i];
+        q.rho = in.density[i];
+        q.e = in.energy[i];
+        q.p = eos.pressure(q.rho, q.e);  // (10)
+        q.c = eos.sound_speed_of(q.rho, q.p);
+        q.h = h_[k] = adaptive ? smoothing_length<D>(eta, q.m, q.rho) : h0;
+        q.inv_h = 1.0 / q.h;
+        q.dnorm = Kernel::sigma() / power(q.h, D + 1);
+        q.gnorm = q.dnorm * q.inv_h;
+        q.pr2 = 0.0;
+        q.af = viscous ? (in.alpha ? in.alpha[i] : alpha0) : 0.0;  // × f after pass 1
+        s1_[k] = Sums1{};
+        s2_[k] = Sums2{};
       }
   }
 
-  // ∂W/∂h = −(σ/h^{D+1}) (D f(q) + q f'(q)) and F = (1/r) dW/dr = (σ/h^{D+2}) f'(q)/q at q = r/h
-  // of particle p (0 beyond the support).
-  static double dw_dh(double r, const Fields& p) {
-    const double q = r * p.inv_h;
-    if (!(q < Kernel::support)) return 0.0;
-    return -p.dnorm * (D * Kernel::shape(q) + q * q * Kernel::shape_gradient_over_q(q));
-  }
-  static double grad_factor(double r, const Fields& p) {
-    const double q = r * p.inv_h;
-    if (!(q < Kernel::support)) return 0.0;
-    return p.gnorm * Kernel::shape_gradient_over_q(q);
-  }
   static double power(double h, int k) {
     double v = 1.0;
     for (int a = 0; a < k; ++a) v *= h;
     return v;
   }
 
-  // Pass 1: the neighbour lists, Ω_i (grad-h), ∇·u_i and, for Balsara, |∇×u_i|, per particle.
-  // Static chunks of the cell order, one per thread: thread t's lists in lists_[t], particle k's
-  // in its thread's (the order of each sum is that of the
-  // list, whatever the thread count). Particle k's list is [list_begin_[k], list_end_[k]).
-  void first_pass(int nthreads) {
-    const std::size_t n = f_.size();
-    cell_index_.resize(n);
-    for (std::size_t c = 0; c < cells_.cell_count(); ++c)
-      for (std::uint32_t k = cells_.cell_begin(c); k < cells_.cell_end(c); ++k) cell_index_[k] = c;
-    const bool adaptive = params_.scheme.adaptive_h, balsara = params_.scheme.balsara && D > 1;
+  // q = r/h clamped to the support: the kernels' loop forms are for q ≤ support and vanish
+  // there (a pair beyond one side's support has F = 0 and ∂W/∂h = 0 on that side).
+  SPHARK_ALWAYS_INLINE static double clamp_q(double r, double inv_h) {
+    const double q = r * inv_h;
+    return q < Kernel::support ? q : Kernel::support;
+  }
+
+  // The neighbour list (pair_isa.hpp) with j's pair terms (pass A → pass B).
+  using NeighbourList = PairList<D, 2 + curl_components>;
+
+  // One pass over every pair (see the top): the slab schedule, each cell's half stencil, each
+  // particle's neighbour list, then pair<Pass>().
+  template <int Pass>
+  void traverse(int nthreads) {
     if (lists_.size() < static_cast<std::size_t>(nthreads)) lists_.resize(nthreads);
-    list_begin_.resize(n);
-    list_end_.resize(n);
-    chunk_.assign(nthreads + 1, n);
-    for (int t = 0; t <= nthreads; ++t) chunk_[t] = n * std::size_t(t) / std::size_t(nthreads);
+    const double* X[D];
+    for (int d = 0; d < D; ++d) X[d] = x_[d].data();
 #pragma omp parallel num_threads(nthreads)
     {
-      const int t = omp_get_thread_num();
-      std::vector<Pair>& list = lists_[t];
-      list.clear();
-      for (std::size_t k = chunk_[t]; k < chunk_[t + 1]; ++k) {
-        const std::size_t i = k;
-        const Fields& pi = f_[i];
-        list_begin_[k] = list.size();
-        collect(k, list);
-        list_end_[k] = list.size();
+      NeighbourList& nb = lists_[omp_get_thread_num()];
+      each_slab(cells_, [&](std::size_t slab) {
+        each_cell_of_slab(cells_, slab, width_, [&](std::size_t, std::uint32_t kb, std::uint32_t ke,
+                                                    const NeighbourSegment<D>* seg, int nseg, std::size_t candidates) {
+          double seg_h[CellList<D>::max_segments];  // the largest h of each segment's particles
+          for (int s = 0; s < nseg; ++s) {
+            double hs = 0.0;
+            for (std::uint32_t t = seg[s].begin; t < seg[s].end; ++t) hs = std::max(hs, h_[t]);
+            seg_h[s] = hs;
+          }
+          nb.reserve(candidates + lanes + 8);  // + the slack of compact()
+          for (std::uint32_t k = kb; k < ke; ++k) {
+            const std::size_t m = collect(k, seg, nseg, seg_h, nb, X);
+            const std::size_t m_padded = (m + lanes - 1) / lanes * lanes;
+            std::size_t* const NJ = nb.j.data();
+            double* NDX[D];
+            for (int d = 0; d < D; ++d) NDX[d] = nb.dx[d].data();
+            const double* const NR2 = nb.r2.data();
+            if constexpr (Pass == 1) pair1(k, NJ, NR2, NDX, nb, m, m_padded);
+            else pair2(k, NJ, NR2, NDX, nb, m, m_padded);
+          }
+        });
+      });
+    }
+  }
+
+  // Particle k's neighbour list: its half-stencil candidates (after k in its own cell)
+  // compacted to those within support × max(h_k, the segment's largest h), across a periodic
+  // seam with k's image; padded to the vector width with the padding record at support × h_max
+  // (all its terms exactly 0: the vector loops run no remainder). Returns the pair count.
+  std::size_t collect(std::uint32_t k, const NeighbourSegment<D>* seg, int nseg, const double* seg_h,
+                      NeighbourList& nb, const double* const* X) const {
+    double* ND[D];
+    for (int d = 0; d < D; ++d) ND[d] = nb.dx[d].data();
+    const double hk = f_[k].h;
+    std::size_t m = 0;
+    for (int s = 0; s < nseg; ++s) {
+      double xs[D];
+      for (int d = 0; d < D; ++d) xs[d] = Periodic ? X[d][k] - seg[s].shift[d] : X[d][k];
+      const double reach = Kernel::support * std::max(hk, seg_h[s]);
+      m = compact<D>(xs, X, s == 0 ? k + 1 : seg[s].begin, seg[s].end, reach * reach, m, nb.j.data(), nb.r2.data(), ND);
+    }
+    const double pad = Kernel::support * h_max_;
+    for (std::size_t t = m; t < (m + lanes - 1) / lanes * lanes; ++t) {
+      nb.j[t] = f_.size() - 1;
+      nb.r2[t] = pad * pad;
+      for (int d = 0; d < D; ++d) ND[d][t] = 0.0;
+    }
+    return m;
+  }
+
+  // Pass 1 of particle k over its list: F(r, h_i), F(r, h_j), ∂W/∂h_i, ∂W/∂h_j once per pair.
+  void pair1(std::size_t k, const std::size_t* NJ, const double* NR2, double* const* NDX, NeighbourList& nb,
+             std::size_t m, std::size_t m_padded) {
+    const Fields pi = f_[k];
+    double* T0 = nb.term[0].data();
+    double* T1 = nb.term[1].data();
+    double* TC[curl_components];
+    for (int a = 0; a < curl_components; ++a) TC[a] = nb.term[2 + a].data();
+    const Fields* P = f_.data();
+    double dwdh = 0.0, div = 0.0, c0 = 0.0, c1 = 0.0, c2 = 0.0;
+#pragma omp simd reduction(+ : dwdh, div, c0, c1, c2)
+    for (std::size_t t = 0; t < m_padded; ++t) {
+      const Fields& pj = P[NJ[t]];
+      const double r = std::sqrt(NR2[t]), inv_r = 1.0 / r;
+      const double qi = clamp_q(r, pi.inv_h), qj = clamp_q(r, pj.inv_h);
+      const double gi = Kernel::loop_gradient_over_q(qi, pi.h, inv_r);
+      const double gj = Kernel::loop_gradient_over_q(qj, pj.h, inv_r);
+      const double Fi = pi.gnorm * gi, Fj = pj.gnorm * gj;
+      const double dhi = -pi.dnorm * (D * Kernel::shape(qi) + qi * qi * gi);
+      const double dhj = -pj.dnorm * (D * Kernel::shape(qj) + qj * qj * gj);
+      double vij[D], vr = 0.0;
+      for (int d = 0; d < D; ++d) {
+        vij[d] = pi.v[d] - pj.v[d];
+        vr += vij[d] * NDX[d][t];
+      }
+      // u_ij × r_ij: the same for j (u_ji × r_ji).
+      double cr[3] = {0.0, 0.0, 0.0};
+      if constexpr (D == 2) cr[0] = vij[0] * NDX[1][t] - vij[1] * NDX[0][t];
+      if constexpr (D == 3) {
+        cr[0] = vij[1] * NDX[2][t] - vij[2] * NDX[1][t];
+        cr[1] = vij[2] * NDX[0][t] - vij[0] * NDX[2][t];
+        cr[2] = vij[0] * NDX[1][t] - vij[1] * NDX[0][t];
+      }
+      const double mj = pj.m;
+      dwdh += mj * dhi;
+      div += mj * (Fi * vr);
+      c0 += mj * (Fi * cr[0]);
+      if constexpr (D == 3) {
+        c1 += mj * (Fi * cr[1]);
+        c2 += mj * (Fi * cr[2]);
+      }
+      T0[t] = dhj;
+      T1[t] = Fj * vr;
+      for (int a = 0; a < curl_components; ++a) TC[a][t] = Fj * cr[a];
+    }
+    const double mi = pi.m;
+    Sums1* S = s1_.data();
+    for (std::size_t t = 0; t < m; ++t) {
+      Sums1& sj = S[NJ[t]];
+      sj.dwdh += mi * T0[t];
+      sj.div += mi * T1[t];
+      for (int a = 0; a < curl_components; ++a) sj.curl[a] += mi * TC[a][t];
+    }
+    Sums1& si = S[k];
+    si.dwdh += dwdh;
+    si.div += div;
+    const double ci[3] = {c0, c1, c2};
+    for (int a = 0; a < curl_components; ++a) si.curl[a] += ci[a];
+  }
+
+  // Between the passes, per particle: Ω_i, dρ_i/dt (7'), ∇·u_i, the Balsara factor, p/(Ω ρ²).
+  void between_passes(int nthreads) {
+    const bool adaptive = params_.scheme.adaptive_h, balsara = params_.scheme.balsara && D > 1;
+#pragma omp parallel num_threads(nthreads)
+    for (std::size_t part = omp_get_thread_num(); part + 1 < part_k_.size(); part += omp_get_num_threads())
+      for (std::size_t k = part_k_[part]; k < part_k_[part + 1]; ++k) {
+        Fields& pi = f_[k];
+        const Sums1& s = s1_[k];
         // Self term of Σ m_j ∂W_ij/∂h_i: q = 0, −D σ f(0) / h^{D+1}.
-        double dwdh = adaptive ? pi.m * dw_dh(0.0, pi) : 0.0;
-        double div = 0.0;  // Σ m_j F_i u_ij·r_ij
-        double curl[3] = {0.0, 0.0, 0.0};
-        for (std::size_t q = list_begin_[k]; q < list_end_[k]; ++q) {
-          const Pair& pr = list[q];
-          const Fields& pj = f_[pr.j];
-          const double Fi = pr.Fi;
-          double vij[D], vr = 0.0;
-          for (int d = 0; d < D; ++d) {
-            vij[d] = pi.v[d] - pj.v[d];
-            vr += vij[d] * pr.dx[d];
-          }
-          div += pj.m * Fi * vr;
-          if (adaptive) dwdh += pj.m * dw_dh(pr.r, pi);
-          if constexpr (D == 2) {
-            if (balsara) curl[2] += pj.m * Fi * (vij[0] * pr.dx[1] - vij[1] * pr.dx[0]);
-          } else if constexpr (D == 3) {
-            if (balsara) {
-              curl[0] += pj.m * Fi * (vij[1] * pr.dx[2] - vij[2] * pr.dx[1]);
-              curl[1] += pj.m * Fi * (vij[2] * pr.dx[0] - vij[0] * pr.dx[2]);
-              curl[2] += pj.m * Fi * (vij[0] * pr.dx[1] - vij[1] * pr.dx[0]);
-            }
-          }
-        }
+        const double dwdh = -pi.dnorm * D * Kernel::shape(0.0) * pi.m + s.dwdh;
         // Ω_i: floored at omega_floor. A lattice has Ω ≈ 1; an isolated particle (free
         // boundary, vacuum around) has Ω → 1 − ρ_sum/ρ ≈ 0, where (7')–(9') would divide by ~0;
         // the floor keeps the pair terms finite and changes no symmetry (conservation holds for
         // any positive Ω).
         const double omega = adaptive ? std::max(omega_floor, 1.0 + pi.h / (D * pi.rho) * dwdh) : 1.0;
-        omega_[i] = omega;
-        // dρ_i/dt (7') and ∇·u_i = −(dρ_i/dt)/ρ_i.
-        s_[i].drho = div / omega;
-        divv_[i] = -s_[i].drho / pi.rho;
+        drho_[k] = s.div / omega;          // (7')
+        divv_[k] = -drho_[k] / pi.rho;     // ∇·u_i = −(dρ_i/dt)/ρ_i
         if (balsara) {
-          const double curl_abs = std::sqrt(curl[0] * curl[0] + curl[1] * curl[1] + curl[2] * curl[2]) / (omega * pi.rho);
-          const double dv = std::abs(divv_[i]);
+          double c2 = 0.0;
+          for (int a = 0; a < curl_components; ++a) c2 += s.curl[a] * s.curl[a];
+          const double curl_abs = std::sqrt(c2) / (omega * pi.rho);
+          const double dv = std::abs(divv_[k]);
           const double denom = dv + curl_abs + 1e-4 * pi.c / pi.h;
-          f_[i].f = denom > 0.0 ? dv / denom : 1.0;
+          pi.af *= denom > 0.0 ? dv / denom : 1.0;
         }
+        pi.pr2 = pi.p / (omega * pi.rho * pi.rho);
       }
-    }
-#pragma omp parallel for num_threads(nthreads) schedule(static)
-    for (std::size_t i = 0; i < n; ++i) f_[i].pr2 = f_[i].p / (omega_[i] * f_[i].rho * f_[i].rho);
   }
 
-  // Pass 2: the forces (9'), the energy (8') and max μ for (24), over pass 1's lists (the same
-  // chunks: nthreads is the same within an evaluation).
-  void second_pass(int nthreads) {
-    const bool viscous = params_.viscosity.enabled;
+  // Pass 2 of particle k over its list: (9'), (8') and μ for (24).
+  void pair2(std::size_t k, const std::size_t* NJ, const double* NR2, double* const* NDX, NeighbourList& nb,
+             std::size_t m, std::size_t m_padded) {
+    const Fields pi = f_[k];
+    double* TG = nb.term[0].data();
+    double* TE = nb.term[1].data();
+    double* TM = nb.term[2].data();
+    const Fields* P = f_.data();
     const double eps = params_.viscosity.epsilon, bor = beta_over_alpha_, au = conductivity_;
-#pragma omp parallel num_threads(nthreads)
-    {
-      const int t = omp_get_thread_num();
-      const std::vector<Pair>& list = lists_[t];
-      for (std::size_t k = chunk_[t]; k < chunk_[t + 1]; ++k) {
-        const std::size_t i = k;
-        const Fields& pi = f_[i];
-        double a[D] = {};
-        double de = 0.0, mu_max = 0.0;
-        for (std::size_t q = list_begin_[k]; q < list_end_[k]; ++q) {
-          const Pair& pr = list[q];
-          const Fields& pj = f_[pr.j];
-          const double r = pr.r, Fi = pr.Fi, Fj = pr.Fj;
-          const double Fbar = 0.5 * (Fi + Fj);
-          double vr = 0.0;
-          for (int d = 0; d < D; ++d) vr += (pi.v[d] - pj.v[d]) * pr.dx[d];
-          const double rhobar = 0.5 * (pi.rho + pj.rho);
-          double Pi = 0.0;  // Π_ij (11)
-          if (viscous && vr < 0.0) {
-            const double hbar = 0.5 * (pi.h + pj.h);
-            const double mu = hbar * vr / (r * r + eps * hbar * hbar);  // (12)
-            const double aij = 0.5 * (pi.alpha * pi.f + pj.alpha * pj.f);
-            const double cbar = 0.5 * (pi.c + pj.c);
-            Pi = (-aij * cbar * mu + bor * aij * mu * mu) / rhobar;
-            mu_max = std::max(mu_max, -mu);
-          }
-          // (9'): symmetric in i ↔ j (pr2 = p/(Ω ρ²)).
-          const double G = (pi.pr2 * Fi + pj.pr2 * Fj) + Pi * Fbar;
-          for (int d = 0; d < D; ++d) a[d] -= pj.m * G * pr.dx[d];
-          // (8'): the pressure work with i's own kernel, half the viscous heating, conductivity.
-          de += pj.m * (pi.pr2 * Fi * vr + 0.5 * Pi * Fbar * vr);
-          if (au > 0.0) {
-            const double vu = std::sqrt(std::abs(pi.p - pj.p) / rhobar);
-            de += pj.m * au * vu * (pi.e - pj.e) / rhobar * Fbar * r;
-          }
-        }
-        Sums& sm = s_[i];
-        for (int d = 0; d < D; ++d) sm.a[d] = a[d];
-        sm.de = de;
-        sm.mu_max = mu_max;
-      }
+    const double support2 = Kernel::support * Kernel::support;
+    double a0 = 0.0, a1 = 0.0, a2 = 0.0, de = 0.0;
+#pragma omp simd reduction(+ : a0, a1, a2, de)
+    for (std::size_t t = 0; t < m_padded; ++t) {
+      const Fields& pj = P[NJ[t]];
+      const double r2 = NR2[t], r = std::sqrt(r2);
+      const double hbar = 0.5 * (pi.h + pj.h), rhobar = 0.5 * (pi.rho + pj.rho);
+      const double den = r2 + eps * hbar * hbar;
+      // One division: w = 1/(r den ρ̄) gives 1/r, 1/den and 1/ρ̄.
+      const double w = 1.0 / (r * den * rhobar);
+      const double inv_r = w * den * rhobar, inv_den = w * r * rhobar, inv_rhobar = w * r * den;
+      const double qi = clamp_q(r, pi.inv_h), qj = clamp_q(r, pj.inv_h);
+      const double Fi = pi.gnorm * Kernel::loop_gradient_over_q(qi, pi.h, inv_r);
+      const double Fj = pj.gnorm * Kernel::loop_gradient_over_q(qj, pj.h, inv_r);
+      const double Fbar = 0.5 * (Fi + Fj);
+      double vr = 0.0;
+      for (int d = 0; d < D; ++d) vr += (pi.v[d] - pj.v[d]) * NDX[d][t];
+      // Π_ij (11)–(12), approaching pairs only (α f = 0 without viscosity: Π = 0).
+      const double vr_in = vr < 0.0 ? vr : 0.0;
+      const double mu = hbar * vr_in * inv_den;
+      const double aij = 0.5 * (pi.af + pj.af), cbar = 0.5 * (pi.c + pj.c);
+      const double Pi = (-aij * cbar * mu + bor * aij * mu * mu) * inv_rhobar;
+      // (9'): symmetric in i ↔ j (pr2 = p/(Ω ρ²)).
+      const double G = (pi.pr2 * Fi + pj.pr2 * Fj) + Pi * Fbar;
+      // (8'): the pressure work with each side's own kernel, half the viscous heating each,
+      // the conductivity antisymmetric in E_i − E_j.
+      const double heat = 0.5 * Pi * Fbar * vr;
+      const double vu = std::sqrt(std::abs(pi.p - pj.p) * inv_rhobar);
+      const double cond = au * vu * (pi.e - pj.e) * inv_rhobar * Fbar * r;
+      const double mj = pj.m;
+      a0 -= mj * G * NDX[0][t];
+      if constexpr (D > 1) a1 -= mj * G * NDX[1][t];
+      if constexpr (D > 2) a2 -= mj * G * NDX[2][t];
+      de += mj * (pi.pr2 * Fi * vr + heat + cond);
+      TG[t] = G;
+      TE[t] = pj.pr2 * Fj * vr + heat - cond;
+      // −μ of the pairs within support × max(h_i, h_j) (the list holds more: see the top).
+      const double hm = pi.h > pj.h ? pi.h : pj.h;
+      TM[t] = r2 < support2 * hm * hm ? -mu : 0.0;
     }
+    double mu_max = s2_[k].mu_max;
+    const double mi = pi.m;
+    Sums2* S = s2_.data();
+    for (std::size_t t = 0; t < m; ++t) {
+      Sums2& sj = S[NJ[t]];
+      for (int d = 0; d < D; ++d) sj.a[d] += mi * TG[t] * NDX[d][t];
+      sj.de += mi * TE[t];
+      sj.mu_max = TM[t] > sj.mu_max ? TM[t] : sj.mu_max;
+      mu_max = TM[t] > mu_max ? TM[t] : mu_max;
+    }
+    Sums2& si = S[k];
+    const double ai[3] = {a0, a1, a2};
+    for (int d = 0; d < D; ++d) si.a[d] += ai[d];
+    si.de += de;
+    si.mu_max = mu_max;
   }
 
   StepLimits scatter(const PairInput& in, PairOutput& out, int nthreads) {
-    const std::size_t n = f_.size();
+    const std::size_t n = s2_.size();
     const double beta_ratio = beta_over_alpha_;
     const bool sw = params_.scheme.viscosity_switch && out.dalpha;
     const double amin = params_.scheme.alpha_min, sigma = params_.scheme.decay, amax = alpha_max_;
@@ -342,8 +423,10 @@ class ModernTraversal final : public PairLoop {
     for (std::size_t k = 0; k < n; ++k) {
       const std::size_t i = order[k];  // back to the state's order
       const Fields& q = f_[k];
+      const Sums2& s = s2_[k];
+      const double alpha = in.alpha ? in.alpha[i] : alpha_max_;
       double a[D];
-      for (int d = 0; d < D; ++d) a[d] = s_[k].a[d];
+      for (int d = 0; d < D; ++d) a[d] = s.a[d];
       if (params_.external.any()) params_.external.template add<D>(in.position + i * D, a);
       double a_sq = 0.0;
       for (int d = 0; d < D; ++d) {
@@ -351,39 +434,42 @@ class ModernTraversal final : public PairLoop {
         out.dvelocity[i * D + d] = a[d];
         a_sq += a[d] * a[d];
       }
-      out.ddensity[i] = s_[k].drho;
-      out.denergy[i] = s_[k].de;
+      out.ddensity[i] = drho_[k];
+      out.denergy[i] = s.de;
       if (sw) {
-        const double source = std::max(-divv_[k], 0.0) * (amax - q.alpha);
-        out.dalpha[i] = -(q.alpha - amin) * sigma * q.c / q.h + source;
+        const double source = std::max(-divv_[k], 0.0) * (amax - alpha);
+        out.dalpha[i] = -(alpha - amin) * sigma * q.c / q.h + source;
       }
       const std::uint8_t criteria = mask ? mask[i] : std::uint8_t{limit_both};
       // (23) and (24) with the particle's own h and α (β scaled as in Π).
       if ((criteria & limit_force) && a_sq > 0.0) min_force = std::min(min_force, std::sqrt(q.h / std::sqrt(a_sq)));
       if (criteria & limit_signal) {
-        const double al = params_.viscosity.enabled ? q.alpha : 0.0;
-        min_signal = std::min(min_signal, q.h / (q.c + 1.2 * (al * q.c + beta_ratio * al * s_[k].mu_max)));
+        const double al = params_.viscosity.enabled ? alpha : 0.0;
+        min_signal = std::min(min_signal, q.h / (q.c + 1.2 * (al * q.c + beta_ratio * al * s.mu_max)));
       }
     }
     return StepLimits{min_force, min_signal};
   }
 
-  // Ω below this is taken as this (see first_pass).
+  // Ω below this is taken as this (see between_passes).
   static constexpr double omega_floor = 0.1;
+  // Neighbour lists are padded to a multiple of this (4 doubles: one 256-bit vector); 1D: none.
+  static constexpr std::size_t lanes = D == 1 ? 1 : 4;
 
   PhysicsParameters params_;
   double alpha_max_ = 1.0, beta_over_alpha_ = 2.0, conductivity_ = 0.0, h_max_ = 0.0;
   CellList<D> cells_;
-  std::vector<Fields> f_;
-  std::vector<Sums> s_;
-  std::vector<double> omega_, divv_;
-  std::vector<std::size_t> cell_index_;
-  std::vector<std::vector<Pair>> lists_;               // per thread (first_pass)
-  std::vector<std::size_t> list_begin_, list_end_, chunk_;
+  AlignedVector<Fields> f_;
+  std::array<AlignedVector<double>, D> x_;
+  std::vector<Sums1> s1_;
+  std::vector<Sums2> s2_;
+  std::vector<double> h_;  // f_[k].h again, contiguous (the compaction radius of a segment)
+  std::vector<double> drho_, divv_;
+  std::vector<NeighbourList> lists_;  // per thread
 };
 
 template <int D, class Kernel>
-std::unique_ptr<PairLoop> make_for_dimension(const PhysicsParameters& p) {
+std::unique_ptr<PairLoop> make_modern_for_dimension(const PhysicsParameters& p) {
   bool periodic = false;
   for (int d = 0; d < D; ++d) periodic = periodic || p.wraps[d];
   if (periodic) return std::make_unique<ModernTraversal<D, Kernel, true>>(p);
@@ -393,13 +479,15 @@ std::unique_ptr<PairLoop> make_for_dimension(const PhysicsParameters& p) {
 }  // namespace
 
 template <template <int> class Kernel>
-std::unique_ptr<PairLoop> make(const PhysicsParameters& p) {
+std::unique_ptr<PairLoop> make_modern(const PhysicsParameters& p) {
   switch (p.dimension) {
-    case 1: return make_for_dimension<1, Kernel<1>>(p);
-    case 2: return make_for_dimension<2, Kernel<2>>(p);
-    case 3: return make_for_dimension<3, Kernel<3>>(p);
+    case 1: return make_modern_for_dimension<1, Kernel<1>>(p);
+    case 2: return make_modern_for_dimension<2, Kernel<2>>(p);
+    case 3: return make_modern_for_dimension<3, Kernel<3>>(p);
     default: throw std::invalid_argument("make_pair_loop: dimension must be 1, 2 or 3");
   }
 }
 
-}  // namespace sphark::hydro::modern
+}  // namespace sphark::hydro::SPHARK_KERNEL_ISA
+
+#include "pair_isa_end.hpp"

@@ -1,5 +1,6 @@
 // The dispatch from the runtime parameters to a compiled pair loop (pair_loop.hpp): kernel and
-// instruction set here, dimension and features in pair_traversal.hpp. The best instruction set
+// instruction set here (for either scheme), dimension and features in pair_traversal.hpp and
+// modern_traversal.hpp. The best instruction set
 // the CPU has is chosen: AVX-512 (F, VL, DQ: bitwise the AVX2 build's results, 4-5% faster),
 // AVX2 + FMA, or the portable build; SPHARK_KERNEL=baseline|avx2|avx512 in the environment
 // asks for one (for comparison).
@@ -33,10 +34,10 @@ std::unique_ptr<PairLoop> make_pair_loop(const PhysicsParameters& p) {
   if (!(p.h > 0.0)) throw std::invalid_argument("make_pair_loop: smoothing length h must be > 0");
   const std::string isa = pair_loop_isa();
   return with_kernel_template(p.kernel, [&]<template <int> class Kernel>() {
-    if (p.scheme.modern()) return modern::make<Kernel>(p);
-    if (isa == "avx512") return avx512::make<Kernel>(p);
-    if (isa == "avx2") return avx2::make<Kernel>(p);
-    return baseline::make<Kernel>(p);
+    const bool modern = p.scheme.modern();
+    if (isa == "avx512") return modern ? avx512::make_modern<Kernel>(p) : avx512::make<Kernel>(p);
+    if (isa == "avx2") return modern ? avx2::make_modern<Kernel>(p) : avx2::make<Kernel>(p);
+    return modern ? baseline::make_modern<Kernel>(p) : baseline::make<Kernel>(p);
   });
 }
 

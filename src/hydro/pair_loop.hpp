@@ -57,22 +57,25 @@ std::unique_ptr<PairLoop> make_pair_loop(const PhysicsParameters& params);
 // The pair loop of one kernel, compiled for one instruction set (pair_traversal.hpp; explicitly
 // instantiated for each kernel in pair_loop_KERNEL.cpp, pair_loop_KERNEL_avx2.cpp and
 // pair_loop_KERNEL_avx512.cpp).
+// The modern scheme's pair sums likewise: make_modern<Kernel> (modern_traversal.hpp;
+// modern_loop_KERNEL.cpp, modern_loop_KERNEL_avx2.cpp and modern_loop_KERNEL_avx512.cpp).
 namespace baseline {
 template <template <int> class Kernel>
 std::unique_ptr<PairLoop> make(const PhysicsParameters& params);
+template <template <int> class Kernel>
+std::unique_ptr<PairLoop> make_modern(const PhysicsParameters& params);
 }
 namespace avx2 {
 template <template <int> class Kernel>
 std::unique_ptr<PairLoop> make(const PhysicsParameters& params);
+template <template <int> class Kernel>
+std::unique_ptr<PairLoop> make_modern(const PhysicsParameters& params);
 }
 namespace avx512 {
 template <template <int> class Kernel>
 std::unique_ptr<PairLoop> make(const PhysicsParameters& params);
-}
-// The modern scheme's pair sums (modern_traversal.hpp; modern_loop_KERNEL.cpp), portable code.
-namespace modern {
 template <template <int> class Kernel>
-std::unique_ptr<PairLoop> make(const PhysicsParameters& params);
+std::unique_ptr<PairLoop> make_modern(const PhysicsParameters& params);
 }
 
 }  // namespace sphark::hydro

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
-# The AVX2 and AVX-512 pair loops (src/hydro/pair_loop_*_avx2.cpp, *_avx512.cpp) must not give
+# The AVX2 and AVX-512 pair loops (src/hydro/pair_loop_*_avx2.cpp, *_avx512.cpp, and the modern
+# scheme's modern_loop_*_avx2.cpp, *_avx512.cpp) must not give
 # the linker AVX copies of shared code: every function of their objects that other objects could
 # link to (global or weak symbols) must be free of VEX- and EVEX-encoded instructions (mnemonics
 # starting with v), except the entry points sphark::hydro::avx2::make<Kernel> and
-# sphark::hydro::avx512::make<Kernel>, which pair_loop.cpp calls only on a CPU that has the
+# sphark::hydro::avx512::make<Kernel> (and make_modern<Kernel>), which pair_loop.cpp calls only on a CPU that has the
 # instruction set. A shared inline function (say CellList::build, or a pair term not inlined)
 # compiled for AVX there could be the copy the linker keeps, and a CPU without it would then
 # fault in the baseline Rhs.
@@ -12,7 +13,7 @@ set -euo pipefail
 command -v objdump >/dev/null && command -v nm >/dev/null || { echo "objdump/nm missing"; exit 1; }
 objects=()
 for a in "$@"; do
-  if [ -d "$a" ]; then objects+=("$a"/pair_loop_*_avx2.cpp.o "$a"/pair_loop_*_avx512.cpp.o); else objects+=("$a"); fi
+  if [ -d "$a" ]; then objects+=("$a"/pair_loop_*_avx2.cpp.o "$a"/pair_loop_*_avx512.cpp.o "$a"/modern_loop_*_avx2.cpp.o "$a"/modern_loop_*_avx512.cpp.o); else objects+=("$a"); fi
 done
 for obj in "${objects[@]}"; do [ -e "$obj" ] || { echo "pair-loop object not found: $obj"; exit 1; }; done
 status=0

@@ -47,6 +47,17 @@
 
 #include "pair_isa.hpp"
 
+// The vector loops' width: 4 doubles (one 256-bit vector; the AVX-512 build prefers 256-bit
+// vectors, pair_isa.hpp), but 8 in 3D with AVX-512, where ~37 pairs per particle fill them
+// (measured, bench rhs 1e5: 3D 13% faster, 2D, with ~10 pairs padded to 16, 13% slower).
+#if defined(SPHARK_KERNEL_AVX512)
+#define SPHARK_MODERN_SIMDLEN simdlen(lanes)
+#define SPHARK_MODERN_LANES (D == 3 ? 8 : 4)
+#else
+#define SPHARK_MODERN_SIMDLEN
+#define SPHARK_MODERN_LANES 4
+#endif
+
 namespace sphark::hydro::SPHARK_KERNEL_ISA {
 namespace {
 
@@ -93,11 +104,16 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
 
  private:
   // One particle's fields, in cell order (gather()); record n is the padding neighbour (m = 0,
-  // h = h_max: every pair term with it is exactly 0).
-  struct alignas(64) Fields {
+  // h = h_max: every pair term with it is exactly 0). Pass 1 reads Near, one cache line: with
+  // pass 2's Fields (two) the loads of the neighbours' records took 40% of pass 1 (perf).
+  struct alignas(64) Near {
     double v[D];
     double m, h, inv_h;
     double gnorm, dnorm;  // σ/h^{D+2}, σ/h^{D+1}
+  };
+  struct alignas(64) Fields {
+    double v[D];
+    double m, h, inv_h, gnorm;
     double rho, p, c, e;
     double pr2;  // p/(Ω ρ²) after pass 1
     double af;   // α f (f: the Balsara factor after pass 1); 0 without viscosity
@@ -135,6 +151,7 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
   void gather(const PairInput& in, int nthreads) {
     const std::size_t n = in.n;
     if (f_.size() != n + 1) f_.resize(n + 1);
+    if (near_.size() != n + 1) near_.resize(n + 1);
     for (auto& x : x_)
       if (x.size() != n + 8) x.assign(n + 8, 0.0);  // readable past the last (compact())
     s1_.resize(n);
@@ -148,6 +165,9 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
       pad.h = h_max_;
       pad.inv_h = 1.0 / h_max_;
       pad.rho = 1.0;
+      near_[n] = Near{};
+      near_[n].h = pad.h;
+      near_[n].inv_h = pad.inv_h;
     }
     const EquationOfState eos = params_.eos;
     const bool adaptive = params_.scheme.adaptive_h;
@@ -170,8 +190,15 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
         q.c = eos.sound_speed_of(q.rho, q.p);
         q.h = h_[k] = adaptive ? smoothing_length<D>(eta, q.m, q.rho) : h0;
         q.inv_h = 1.0 / q.h;
-        q.dnorm = Kernel::sigma() / power(q.h, D + 1);
-        q.gnorm = q.dnorm * q.inv_h;
+        const double dnorm = Kernel::sigma() / power(q.h, D + 1);
+        q.gnorm = dnorm * q.inv_h;
+        Near& r = near_[k];
+        for (int d = 0; d < D; ++d) r.v[d] = q.v[d];
+        r.m = q.m;
+        r.h = q.h;
+        r.inv_h = q.inv_h;
+        r.gnorm = q.gnorm;
+        r.dnorm = dnorm;
         q.pr2 = 0.0;
         q.af = viscous ? (in.alpha ? in.alpha[i] : alpha0) : 0.0;  // × f after pass 1
         s1_[k] = Sums1{};
@@ -258,16 +285,16 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
   // Pass 1 of particle k over its list: F(r, h_i), F(r, h_j), ∂W/∂h_i, ∂W/∂h_j once per pair.
   void pair1(std::size_t k, const std::size_t* NJ, const double* NR2, double* const* NDX, NeighbourList& nb,
              std::size_t m, std::size_t m_padded) {
-    const Fields pi = f_[k];
+    const Near pi = near_[k];
     double* T0 = nb.term[0].data();
     double* T1 = nb.term[1].data();
     double* TC[curl_components];
     for (int a = 0; a < curl_components; ++a) TC[a] = nb.term[2 + a].data();
-    const Fields* P = f_.data();
+    const Near* P = near_.data();
     double dwdh = 0.0, div = 0.0, c0 = 0.0, c1 = 0.0, c2 = 0.0;
-#pragma omp simd reduction(+ : dwdh, div, c0, c1, c2)
+#pragma omp simd SPHARK_MODERN_SIMDLEN reduction(+ : dwdh, div, c0, c1, c2)
     for (std::size_t t = 0; t < m_padded; ++t) {
-      const Fields& pj = P[NJ[t]];
+      const Near& pj = P[NJ[t]];
       const double r = std::sqrt(NR2[t]), inv_r = 1.0 / r;
       const double qi = clamp_q(r, pi.inv_h), qj = clamp_q(r, pj.inv_h);
       const double gi = Kernel::loop_gradient_over_q(qi, pi.h, inv_r);
@@ -324,7 +351,7 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
         Fields& pi = f_[k];
         const Sums1& s = s1_[k];
         // Self term of Σ m_j ∂W_ij/∂h_i: q = 0, −D σ f(0) / h^{D+1}.
-        const double dwdh = -pi.dnorm * D * Kernel::shape(0.0) * pi.m + s.dwdh;
+        const double dwdh = -near_[k].dnorm * D * Kernel::shape(0.0) * pi.m + s.dwdh;
         // Ω_i: floored at omega_floor. A lattice has Ω ≈ 1; an isolated particle (free
         // boundary, vacuum around) has Ω → 1 − ρ_sum/ρ ≈ 0, where (7')–(9') would divide by ~0;
         // the floor keeps the pair terms finite and changes no symmetry (conservation holds for
@@ -355,7 +382,7 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
     const double eps = params_.viscosity.epsilon, bor = beta_over_alpha_, au = conductivity_;
     const double support2 = Kernel::support * Kernel::support;
     double a0 = 0.0, a1 = 0.0, a2 = 0.0, de = 0.0;
-#pragma omp simd reduction(+ : a0, a1, a2, de)
+#pragma omp simd SPHARK_MODERN_SIMDLEN reduction(+ : a0, a1, a2, de)
     for (std::size_t t = 0; t < m_padded; ++t) {
       const Fields& pj = P[NJ[t]];
       const double r2 = NR2[t], r = std::sqrt(r2);
@@ -453,13 +480,14 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
 
   // Ω below this is taken as this (see between_passes).
   static constexpr double omega_floor = 0.1;
-  // Neighbour lists are padded to a multiple of this (4 doubles: one 256-bit vector); 1D: none.
-  static constexpr std::size_t lanes = D == 1 ? 1 : 4;
+  // Neighbour lists are padded to a multiple of this (the vector loops' width); 1D: none.
+  static constexpr std::size_t lanes = D == 1 ? 1 : SPHARK_MODERN_LANES;
 
   PhysicsParameters params_;
   double alpha_max_ = 1.0, beta_over_alpha_ = 2.0, conductivity_ = 0.0, h_max_ = 0.0;
   CellList<D> cells_;
   AlignedVector<Fields> f_;
+  AlignedVector<Near> near_;
   std::array<AlignedVector<double>, D> x_;
   std::vector<Sums1> s1_;
   std::vector<Sums2> s2_;

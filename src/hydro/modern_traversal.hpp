@@ -233,27 +233,38 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
     {
       NeighbourList& nb = lists_[omp_get_thread_num()];
       each_slab(cells_, [&](std::size_t slab) {
-        each_cell_of_slab(cells_, slab, width_, [&](std::size_t, std::uint32_t kb, std::uint32_t ke,
-                                                    const NeighbourSegment<D>* seg, int nseg, std::size_t candidates) {
-          double seg_h[CellList<D>::max_segments];  // the largest h of each segment's particles
-          for (int s = 0; s < nseg; ++s) {
-            double hs = 0.0;
-            for (std::uint32_t t = seg[s].begin; t < seg[s].end; ++t) hs = std::max(hs, h_[t]);
-            seg_h[s] = hs;
-          }
-          nb.reserve(candidates + lanes + 8);  // + the slack of compact()
-          for (std::uint32_t k = kb; k < ke; ++k) {
-            const std::size_t m = collect(k, seg, nseg, seg_h, nb, X);
-            const std::size_t m_padded = (m + lanes - 1) / lanes * lanes;
-            std::size_t* const NJ = nb.j.data();
-            double* NDX[D];
-            for (int d = 0; d < D; ++d) NDX[d] = nb.dx[d].data();
-            const double* const NR2 = nb.r2.data();
-            if constexpr (Pass == 1) pair1(k, NJ, NR2, NDX, nb, m, m_padded);
-            else pair2(k, NJ, NR2, NDX, nb, m, m_padded);
-          }
-        });
+        const std::size_t per_layer = cells_.cells_per_layer();
+        const std::size_t first = slab * width_ * per_layer;
+        const std::size_t last = std::min(cells_.layer_count(), (slab + 1) * width_) * per_layer;
+        for (std::size_t c = first; c < last; ++c)
+          if (cells_.cell_begin(c) < cells_.cell_end(c)) cell<Pass>(c, nb, X);
       });
+    }
+  }
+
+  // The pairs of cell c's particles with its half stencil (CellList::half_segments), pass Pass.
+  template <int Pass>
+  void cell(std::size_t c, NeighbourList& nb, const double* const* X) {
+    NeighbourSegment<D> seg[CellList<D>::max_segments];
+    const int nseg = cells_.half_segments(c, seg);
+    double seg_h[CellList<D>::max_segments];  // the largest h of each segment's particles
+    std::size_t candidates = 0;
+    for (int s = 0; s < nseg; ++s) {
+      candidates += seg[s].end - seg[s].begin;
+      double hs = 0.0;
+      for (std::uint32_t t = seg[s].begin; t < seg[s].end; ++t) hs = std::max(hs, h_[t]);
+      seg_h[s] = hs;
+    }
+    nb.reserve(candidates + lanes + 8);  // + the slack of compact()
+    for (std::uint32_t k = cells_.cell_begin(c); k < cells_.cell_end(c); ++k) {
+      const std::size_t m = collect(k, seg, nseg, seg_h, nb, X);
+      const std::size_t m_padded = (m + lanes - 1) / lanes * lanes;
+      std::size_t* const NJ = nb.j.data();
+      double* NDX[D];
+      for (int d = 0; d < D; ++d) NDX[d] = nb.dx[d].data();
+      const double* const NR2 = nb.r2.data();
+      if constexpr (Pass == 1) pair1(k, NJ, NR2, NDX, nb, m, m_padded);
+      else pair2(k, NJ, NR2, NDX, nb, m, m_padded);
     }
   }
 

@@ -210,23 +210,6 @@ struct PairList {
   }
 };
 
-// The cells of slab `slab` (layers of `width`) that hold particles, in cell order, each with its
-// half stencil (CellList::half_segments) and the number of candidates in it:
-// body(c, kb, ke, seg, nseg, candidates), the cell's particles k ∈ [kb, ke).
-template <int D, class Body>
-SPHARK_ALWAYS_INLINE void each_cell_of_slab(const CellList<D>& cells, std::size_t slab, std::size_t width, Body&& body) {
-  const std::size_t layers = cells.layer_count(), per_layer = cells.cells_per_layer();
-  const std::size_t c_end = std::min(layers, (slab + 1) * width) * per_layer;
-  for (std::size_t c = slab * width * per_layer; c < c_end; ++c) {
-    const std::uint32_t kb = cells.cell_begin(c), ke = cells.cell_end(c);
-    if (kb == ke) continue;
-    NeighbourSegment<D> seg[CellList<D>::max_segments];
-    const int nseg = cells.half_segments(c, seg);
-    std::size_t candidates = 0;
-    for (int s = 0; s < nseg; ++s) candidates += seg[s].end - seg[s].begin;
-    body(c, kb, ke, seg, nseg, candidates);
-  }
-}
 
 // The slab schedule of a symmetric pair loop (pair_traversal.hpp, pair_loop, explains it; a
 // traversal derives from this). Slabs of layers of cells of a width fixed by the geometry.

@@ -13,10 +13,11 @@
 // namespace) stay local. The AVX2 and AVX-512 compilations are not done with -mavx2 or
 // -mavx512f: only the code of this file's namespace is compiled for AVX2 + FMA
 // (SPHARK_KERNEL_AVX2) or AVX-512 F/VL/DQ + FMA (SPHARK_KERNEL_AVX512), a target pragma
-// around it (pair_isa.hpp, with the compaction and the slab schedule the modern loop shares). Shared inline code —
-// CellList, the pair terms, std::vector<std::uint32_t>, … — instantiated out of line by either
-// compilation is then baseline code in both, and whichever copy the linker keeps runs on any
-// x86-64 (tests/build/isa_symbols.sh checks the objects).
+// around it (pair_isa.hpp, which also holds the compaction, the slab schedule and the neighbour
+// list the modern loop shares). Shared inline code — CellList, the pair terms,
+// std::vector<std::uint32_t>, … — instantiated out of line by either compilation is then
+// baseline code in both, and whichever copy the linker keeps runs on any x86-64
+// (tests/build/isa_symbols.sh checks the objects).
 #pragma once
 // Before the target region: shared inline code stays baseline.
 #include "sphark/hydro/pair_terms.hpp"
@@ -133,6 +134,7 @@ class Traversal final : public PairLoop, private SlabPlan {
     const double support = Kernel::support * params_.h;
     const double support2 = support * support;
     const std::size_t n = acc_.size();
+    const std::size_t layers = cells_.layer_count(), per_layer = cells_.cells_per_layer();
     const std::size_t width = width_, slabs = slabs_;
     const bool third = cells_.layer_axis_periodic() && slabs > 1 && slabs % 2 == 1;
     if (lists_.size() < static_cast<std::size_t>(nthreads)) lists_.resize(nthreads);
@@ -161,8 +163,14 @@ class Traversal final : public PairLoop, private SlabPlan {
           const bool alone = third && slab == slabs - 1;  // next to slab 0 across the seam
           if (phase == 2 ? !alone : (alone || slab % 2 != static_cast<std::size_t>(phase))) continue;
           const auto slab_t0 = Clock::now();
-          each_cell_of_slab(cells_, slab, width, [&](std::size_t, std::uint32_t kb, std::uint32_t ke,
-                                                     const NeighbourSegment<D>* seg, int nseg, std::size_t candidates) {
+          const std::size_t c_end = std::min(layers, (slab + 1) * width) * per_layer;
+          for (std::size_t c = slab * width * per_layer; c < c_end; ++c) {
+            const std::uint32_t kb = cells_.cell_begin(c), ke = cells_.cell_end(c);
+            if (kb == ke) continue;
+            NeighbourSegment<D> seg[CellList<D>::max_segments];
+            const int nseg = cells_.half_segments(c, seg);
+            std::size_t candidates = 0;
+            for (int s = 0; s < nseg; ++s) candidates += seg[s].end - seg[s].begin;
             nb.reserve(candidates + lanes + 8);  // + the slack of compact()
             std::size_t* NJ = nb.j.data();
             double* NR2 = nb.r2.data();
@@ -261,7 +269,7 @@ class Traversal final : public PairLoop, private SlabPlan {
               ak.de += de;
               ak.mu_max = mu_max > ak.mu_max ? mu_max : ak.mu_max;
             }
-          });
+          }
           // Cost of the slab for the next evaluation's split: its time (only this thread writes
           // it). A count of pairs and particles left thread 0 10% busier in shock_tube_2d.
           slab_cost_[slab] = std::chrono::duration<double>(Clock::now() - slab_t0).count();

@@ -31,7 +31,7 @@ sphark_cli_tests(cli_args_tests.py cli_args 300 bad_args accepted_args out_of_me
 
 # The fuzzer's findings on restart files and the restart of an older output (issue 15,
 # tests/fuzz/findings/README.md).
-sphark_cli_tests(cli_fuzz_tests.py cli_fuzz 300 huge_allocation vlen_heap_hang attribute_overflow attribute_release_crash free_list_leak old_output_restarts)
+sphark_cli_tests(cli_fuzz_tests.py cli_fuzz 300 huge_allocation vlen_heap_hang attribute_overflow attribute_release_crash dataset_read_overflow huge_element close_crash chunk_index_overflow free_list_leak old_output_restarts)
 
 # Restart of every scene (issue 15): bitwise against an uninterrupted run, and bad restart points.
 set(_cli_restart_tests bad_point_gas bad_point_boundary)

@@ -1003,7 +1003,7 @@ BOOST_AUTO_TEST_CASE(isolated_read_reports_the_child_s_fate, *boost::unit_test::
   BOOST_TEST(*thrown == "sphark::io: 'f.h5': no such file");  // the child's message, unchanged
   const auto crashed = read_in_child(who, 0, [] { ::raise(SIGSEGV); });
   BOOST_TEST_REQUIRE(crashed.has_value());
-  BOOST_TEST(contains(*crashed, "'f.h5': reading the file crashed the HDF5 library (signal 11"), *crashed);
+  BOOST_TEST(contains(*crashed, "'f.h5': reading the file crashed libhdf5 (signal 11"), *crashed);
   const auto no_memory = read_in_child(who, 0, [] { throw std::bad_alloc(); });
   BOOST_TEST_REQUIRE(no_memory.has_value());
   BOOST_TEST(*no_memory == "'f.h5': not enough memory to read the file");
@@ -1116,13 +1116,13 @@ void write_attribute_kinds(const std::string& path, bool newest) {
 // h5py's); a dataspace size made larger than its message is found in either header version,
 // at the root and in a group below it.
 BOOST_FIXTURE_TEST_CASE(attribute_check_sizes_each_message, NoLeakedHandles) {
-  using sphark::io::detail::attribute_problem;
+  using sphark::io::detail::object_header_problem;
   TempDir dir;
   for (const bool newest : {false, true})
     for (const std::string& target : {std::string("values"), std::string("deeper")}) {
       const std::string path = dir.file(newest ? "v2.h5" : "v1.h5");
       write_attribute_kinds(path, newest);
-      const auto sound = attribute_problem(path);
+      const auto sound = object_header_problem(path);
       BOOST_TEST(!sound.has_value(), (sound ? *sound : ""));
       // The message starts 8 bytes before its name (versions 1 and 2; 9 in version 3, libhdf5's
       // newest), its dataspace size 6 bytes after its start: made 0x..ff, past the message.
@@ -1134,13 +1134,77 @@ BOOST_FIXTURE_TEST_CASE(attribute_check_sizes_each_message, NoLeakedHandles) {
       BOOST_TEST_REQUIRE((version >= 1 && version <= 3));
       bytes[message + 6] = static_cast<char>(0xff);
       std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
-      const auto problem = attribute_problem(path);
+      const auto problem = object_header_problem(path);
       BOOST_TEST_REQUIRE(problem.has_value());
       const std::string object = target == "values" ? "/" : "/inner";
       BOOST_TEST(contains(*problem, "the object header of '" + object + "' (at byte "), *problem);
       BOOST_TEST(contains(*problem, "): the attribute message at byte"), *problem);
       BOOST_TEST(contains(*problem, "(libhdf5 would read past it)"), *problem);
     }
+}
+
+// The fuzzer's dataset findings of 2026-12-19 (tests/fuzz/findings/README.md): a compact
+// dataset holding nothing for its 8 elements, a datatype of 4 GB elements; refused by name.
+BOOST_FIXTURE_TEST_CASE(fuzz_findings_dataset_layout, NoLeakedHandles) {
+  const std::string overflow = thrown_message([&] { read_output(findings_dir + "hdf5_dataset_read_overflow.fuzz"); });
+  BOOST_TEST(contains(overflow, "the object header of '/diagnostics/step' (at byte 5984): its layout message holds 0 bytes of compact data for 8 elements of 8 bytes"), overflow);
+  const std::string huge = thrown_message([&] { read_output(findings_dir + "hdf5_huge_element.fuzz"); });
+  BOOST_TEST(contains(huge, "'/snapshots/000000/pressure' (at byte 13312): its layout message states 1600 bytes of contiguous data for 200 elements of 4194304008 bytes"), huge);
+}
+
+// A dataset's layout message against its dataspace and datatype: a compact dataset whose stored
+// bytes, or a contiguous one whose stated size, is less than its elements need (libhdf5 copied
+// past its buffer: the fuzzer's H5Dread findings of 2026-12-19) is refused by name.
+BOOST_FIXTURE_TEST_CASE(dataset_layout_is_sized, NoLeakedHandles) {
+  using sphark::io::detail::object_header_problem;
+  TempDir dir;
+  const double values[5] = {1.25, 2.25, 3.25, 4.25, 5.25};
+  for (const bool compact : {true, false}) {
+    const std::string path = dir.file(compact ? "compact.h5" : "contiguous.h5");
+    {
+      const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+      const hsize_t five = 5;
+      const hid_t space = H5Screate_simple(1, &five, nullptr);
+      const hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+      H5Pset_layout(dcpl, compact ? H5D_COMPACT : H5D_CONTIGUOUS);
+      const hid_t d = H5Dcreate2(f, "values", H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+      BOOST_TEST(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values) >= 0);
+      H5Dclose(d);
+      H5Pclose(dcpl);
+      H5Sclose(space);
+      BOOST_TEST(H5Fclose(f) >= 0);
+    }
+    BOOST_TEST(!object_header_problem(path).has_value());
+    // The layout message (version 3): version, class (0 compact: 2 bytes of size, then the data;
+    // 1 contiguous: the address, then the size in 8 bytes), found by its bytes.
+    std::string bytes = file_bytes(path);
+    const auto le = [](std::uint64_t v, int n) {
+      std::string out;
+      for (int k = 0; k < n; ++k) out += static_cast<char>((v >> (8 * k)) & 0xff);
+      return out;
+    };
+    std::size_t at = std::string::npos;
+    if (compact) {
+      std::string data(reinterpret_cast<const char*>(values), sizeof values);
+      at = bytes.find(std::string("\x03\x00", 2) + le(40, 2) + data);
+      BOOST_TEST_REQUIRE(at != std::string::npos);
+      bytes.replace(at + 2, 2, le(8, 2));  // 8 bytes stored for 40
+    } else {
+      for (std::size_t p = bytes.find(std::string("\x03\x01", 2)); p != std::string::npos; p = bytes.find(std::string("\x03\x01", 2), p + 1))
+        if (bytes.compare(p + 10, 8, le(40, 8)) == 0) at = p;
+      BOOST_TEST_REQUIRE(at != std::string::npos);
+      bytes.replace(at + 10, 8, le(16, 8));  // 16 bytes stated for 40
+    }
+    std::ofstream(path, std::ios::binary | std::ios::trunc) << bytes;
+    const auto problem = object_header_problem(path);
+    BOOST_TEST_REQUIRE(problem.has_value());
+    BOOST_TEST(contains(*problem, "the object header of '/values' (at byte "), *problem);
+    BOOST_TEST(contains(*problem, compact ? "its layout message holds 8 bytes of compact data for 5 elements of 8 bytes"
+                                          : "its layout message states 16 bytes of contiguous data for 5 elements of 8 bytes"),
+               *problem);
+    // read_output refuses it with the same words, before libhdf5 opens the file.
+    BOOST_TEST(contains(thrown_message([&] { read_output(path); }), "its layout message"));
+  }
 }
 
 BOOST_AUTO_TEST_SUITE_END()

@@ -95,7 +95,7 @@ class Ctx {
   void check_root_attributes() const {
     std::optional<std::string> problem;
     try {
-      problem = detail::attribute_problem(file_);
+      problem = detail::object_header_problem(file_);
     } catch (const std::exception& e) {
       fail_plain(e.what());
     }

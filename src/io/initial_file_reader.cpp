@@ -181,7 +181,7 @@ InitialParticles read_here(const std::string& path, long snapshot, int dimension
   // object_headers.hpp: the attributes libhdf5 decodes without bounds, checked first.
   std::optional<std::string> problem;
   try {
-    problem = detail::attribute_problem(path);
+    problem = detail::object_header_problem(path);
   } catch (const std::exception& e) {
     throw CaseError(where + ": " + e.what());
   }

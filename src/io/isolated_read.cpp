@@ -121,11 +121,11 @@ std::optional<std::string> read_in_child(const std::string& path_words, std::uin
   if (WIFSIGNALED(status) && (WTERMSIG(status) == SIGINT || WTERMSIG(status) == SIGTERM || WTERMSIG(status) == SIGHUP))
     return path_words + ": reading the file was interrupted (" + signal_words(WTERMSIG(status)) + ")";
   if (WIFSIGNALED(status))
-    return path_words + ": reading the file crashed the HDF5 library (" + signal_words(WTERMSIG(status)) +
+    return path_words + ": reading the file crashed libhdf5 (" + signal_words(WTERMSIG(status)) +
            "): the file is corrupt";
   if (WIFEXITED(status) && WEXITSTATUS(status) == 0) return std::nullopt;
   if (!message.empty()) return message;
-  return path_words + ": reading the file failed inside the HDF5 library (exit status " +
+  return path_words + ": reading the file failed inside libhdf5 (exit status " +
          std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) + "): the file is corrupt";
 }
 

@@ -12,8 +12,8 @@
 namespace sphark::io::detail {
 namespace {
 
-constexpr unsigned link_message = 0x0006, attribute_message = 0x000C, continuation_message = 0x0010,
-                   symbol_table_message = 0x0011;
+constexpr unsigned dataspace_message = 0x0001, datatype_message = 0x0003, link_message = 0x0006, layout_message = 0x0008,
+                   attribute_message = 0x000C, continuation_message = 0x0010, symbol_table_message = 0x0011;
 // Bounds on the walk: a corrupt file could state a great many objects, or B-tree nodes that
 // point at each other; sphark's outputs hold ~10 objects per snapshot.
 constexpr std::size_t max_objects = 1'000'000, max_nodes = 1'000'000;
@@ -53,7 +53,8 @@ class Walk {
   }
   std::uint64_t address(const unsigned char* p) const { return little_endian(p, sb_.offsets); }
   std::uint64_t length(const unsigned char* p) const { return little_endian(p, sb_.lengths); }
-  static bool undefined(std::uint64_t a) { return a == ~std::uint64_t{0} || a == 0xffffffffu; }
+  // The undefined address: every bit of its `offsets` bytes set.
+  bool undefined(std::uint64_t a) const { return a == (sb_.offsets == 8 ? ~std::uint64_t{0} : (std::uint64_t{1} << (8 * sb_.offsets)) - 1); }
 
   std::optional<std::string> header_problem() {
     const std::uint64_t at = object_.header;
@@ -80,6 +81,7 @@ class Walk {
     } else {
       return where() + " has version " + std::to_string(b[0]) + " (1 or 2 expected)";
     }
+    dataset_ = {};
     std::set<std::uint64_t> seen;
     for (std::size_t k = 0; k < chunks.size(); ++k) {
       const Chunk c = chunks[k];
@@ -87,7 +89,68 @@ class Walk {
       if (!file_.holds(c.start, c.size)) return past(c.start, c.size);
       if (auto p = chunk_problem(c, chunks)) return p;
     }
+    return dataset_problem();
+  }
+
+  // A dataset's raw data as its layout message (version 3 or 4) places it: compact, in the
+  // message (2 bytes of size, the bytes); contiguous, at an address (O) for a size (L). libhdf5
+  // copies elements × element size from there (H5D__compact_readvv, the sieve buffer of a
+  // contiguous read) without checking the stored size against them.
+  std::optional<std::string> dataset_problem() const {
+    const Dataset& d = dataset_;
+    if (!d.layout || !d.count || !d.element) return std::nullopt;
+    const auto bad = [&](const std::string& what) { return where() + ": its layout message " + what + " (libhdf5 would read past it)"; };
+    const std::uint64_t count = *d.count, element = *d.element;
+    const bool fits = count == 0 || element <= ~std::uint64_t{0} / count;
+    const std::uint64_t needed = fits ? count * element : ~std::uint64_t{0};
+    if (d.layout_class == 0 && d.stored < needed)
+      return bad("holds " + std::to_string(d.stored) + " bytes of compact data for " + std::to_string(count) + " elements of " +
+                 std::to_string(element) + " bytes");
+    if (d.layout_class == 1 && !undefined(d.address)) {
+      if (d.stored < needed)
+        return bad("states " + std::to_string(d.stored) + " bytes of contiguous data for " + std::to_string(count) +
+                   " elements of " + std::to_string(element) + " bytes");
+      if (!file_.holds(sb_.base + d.address, d.stored))
+        return bad("places " + std::to_string(d.stored) + " bytes of data at byte " + std::to_string(sb_.base + d.address) +
+                   ", past the file's end (" + std::to_string(file_.size()) + " bytes)");
+    }
     return std::nullopt;
+  }
+
+  // The elements of a dataspace message at `m` (version 1: version, rank, flags, 5 reserved;
+  // version 2: version, rank, flags, type (2 null); the dimensions), if it can be read.
+  std::optional<std::uint64_t> elements(const std::vector<unsigned char>& m) const {
+    if (m.size() < 4) return std::nullopt;
+    const int version = m[0], rank = m[1];
+    const std::size_t dims = version == 1 ? 8 : 4;
+    if ((version != 1 && version != 2) || dims + static_cast<std::size_t>(rank) * sb_.lengths > m.size()) return std::nullopt;
+    if (version == 2 && m[3] == 2) return 0;
+    std::uint64_t count = 1;
+    for (int k = 0; k < rank; ++k) {
+      const std::uint64_t n = length(&m[dims + static_cast<std::size_t>(k) * sb_.lengths]);
+      if (n != 0 && count > ~std::uint64_t{0} / n) return ~std::uint64_t{0};
+      count *= n;
+    }
+    return count;
+  }
+
+  void record_dataset_message(unsigned type, const std::vector<unsigned char>& m) {
+    if (type == dataspace_message) {
+      dataset_.count = elements(m);
+    } else if (type == datatype_message && m.size() >= 8) {
+      dataset_.element = little_endian(&m[4], 4);
+      if ((m[0] & 0x0F) == 9) dataset_.element = 4 + sb_.offsets + 4;  // variable-length: length and heap id
+    } else if (type == layout_message && m.size() >= 2 && (m[0] == 3 || m[0] == 4)) {
+      dataset_.layout_class = m[1];
+      if (m[1] == 0 && m.size() >= 4) {
+        dataset_.layout = true;
+        dataset_.stored = std::min<std::uint64_t>(little_endian(&m[2], 2), m.size() - 4);
+      } else if (m[1] == 1 && m.size() >= 2 + sb_.offsets + sb_.lengths) {
+        dataset_.layout = true;
+        dataset_.address = address(&m[2]);
+        dataset_.stored = length(&m[2 + sb_.offsets]);
+      }
+    }
   }
 
   std::optional<std::string> chunk_problem(const Chunk& c, std::vector<Chunk>& chunks) {
@@ -123,6 +186,8 @@ class Walk {
         if (auto q = group_problem(sb_.base + address(m.data()), sb_.base + address(m.data() + sb_.offsets))) return q;
       } else if (type == link_message) {
         link(m);
+      } else {
+        record_dataset_message(type, m);
       }
       p = data + size;
     }
@@ -157,13 +222,18 @@ class Walk {
       return bad("has a datatype of " + std::to_string(type) + " or a dataspace of " + std::to_string(space) + " bytes");
     // The datatype: class in the low 4 bits of its first byte, the element size at 4 (4 bytes);
     // a variable-length element is stored as its length and a global heap id.
-    const unsigned type_class = m[type_at] & 0x0F;
+    const unsigned type_class = m[type_at] & 0x0F, type_version = m[type_at] >> 4;
+    if (type_version < 1 || type_version > 4 || type_class > 10)
+      return bad("has a datatype of version " + std::to_string(type_version) + " and class " + std::to_string(type_class) +
+                 " (versions 1 to 4, classes 0 to 10 exist)");
     std::uint64_t element = little_endian(&m[type_at + 4], 4);
     if (type_class == 9) element = 4 + sb_.offsets + 4;
     // The dataspace: version, rank, flags; version 1 five reserved bytes, version 2 its type
     // (0 scalar, 1 simple, 2 null); the dimensions, `lengths` bytes each.
     const int space_version = m[space_at], rank = m[space_at + 1];
     if (space_version < 1 || space_version > 2) return bad("has a dataspace of version " + std::to_string(space_version));
+    if (rank > 32) return bad("has a dataspace of rank " + std::to_string(rank) + " (32 at most)");
+    if (space_version == 2 && m[space_at + 3] > 2) return bad("has a dataspace of type " + std::to_string(m[space_at + 3]));
     const std::uint64_t dims_at = space_at + (space_version == 1 ? 8 : 4);
     if (dims_at + static_cast<std::uint64_t>(rank) * sb_.lengths > space_at + space)
       return bad("states a dataspace of rank " + std::to_string(rank) + " in " + std::to_string(space) + " bytes");
@@ -266,8 +336,16 @@ class Walk {
     return std::string(buf, len);
   }
 
+  struct Dataset {  // what the current header states of a dataset
+    std::optional<std::uint64_t> count, element;
+    bool layout = false;
+    int layout_class = -1;
+    std::uint64_t address = 0, stored = 0;
+  };
+
   FileBytes& file_;
   const Superblock& sb_;
+  Dataset dataset_;
   std::deque<Object> pending_;
   std::set<std::uint64_t> headers_;
   Object object_;
@@ -277,7 +355,7 @@ class Walk {
 
 }  // namespace
 
-std::optional<std::string> attribute_problem(const std::string& path) {
+std::optional<std::string> object_header_problem(const std::string& path) {
   FileBytes file(path, "its object headers");
   const Superblock sb = read_superblock(file);
   if (!sb.found) return std::nullopt;  // libhdf5 refuses it itself

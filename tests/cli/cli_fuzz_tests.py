@@ -9,7 +9,10 @@ line naming the root group's chunk past the file's end, nothing of HDF5's after 
 a symbol table node emptied: exit 2 in time, naming the node), attribute_overflow (a root attribute
 message whose dataspace runs past it, which libhdf5 decodes past its buffer: exit 2 naming the
 message, before libhdf5 opens the file), attribute_release_crash (an attribute message of an
-unknown version in a boundary group, on which libhdf5's clean-up crashes: exit 2 naming it), free_list_leak (a corrupt object header on which libhdf5
+unknown version in a boundary group, on which libhdf5's clean-up crashes: exit 2 naming it),
+dataset_read_overflow and huge_element (a dataset's layout stating less data than its elements
+need: exit 2 naming it), close_crash and chunk_index_overflow (corruptions the walk does not see,
+on which libhdf5 crashes or reads past a buffer: exit 2 and one line, from the child read), free_list_leak (a corrupt object header on which libhdf5
 loses memory, as an [initial] file: exit 2 and one line), old_output_restarts (an output whose
 string attributes are variable-length, as sphark wrote them before, restarts as the same file
 with fixed-length ones does). Each test works in a fresh temporary directory and exits 1 with a
@@ -84,6 +87,32 @@ def test_attribute_release_crash(tmp):
     refused_restart(tmp, "hdf5_attribute_release_crash.fuzz",
                     ["the object header of '/snapshots/000000/boundary/sides/x_max' (at byte 25168): the attribute message "
                      "at byte 32992 has version 109 (1 to 3 expected)", "the file is corrupt"])
+
+
+def test_dataset_read_overflow(tmp):
+    refused_restart(tmp, "hdf5_dataset_read_overflow.fuzz",
+                    ["the object header of '/diagnostics/step' (at byte 5984): its layout message holds 0 bytes of compact "
+                     "data for 8 elements of 8 bytes", "the file is corrupt"])
+
+
+def test_huge_element(tmp):
+    refused_restart(tmp, "hdf5_huge_element.fuzz",
+                    ["the object header of '/snapshots/000000/pressure' (at byte 13312): its layout message states 1600 bytes "
+                     "of contiguous data for 200 elements of 4194304008 bytes"])
+
+
+def test_close_crash(tmp):
+    """libhdf5 crashes on this file (SIGSEGV in H5A__close as it closes the file) where the walk of
+    the object headers sees nothing wrong: the command's child read dies, the command answers.
+    Without isolated reads: exit 139. (If a libhdf5 reads it without crashing, its own message is
+    the answer: exit 2 and one line either way.)"""
+    refused_restart(tmp, "hdf5_close_crash.fuzz", [])
+
+
+def test_chunk_index_overflow(tmp):
+    """A chunked dataset's index (B-tree) corrupted: libhdf5 reads past a buffer under ASan, and
+    refuses it ('wrong B-tree signature') in a release build; exit 2 and one line."""
+    refused_restart(tmp, "hdf5_chunk_index_overflow.fuzz", [])
 
 
 def test_free_list_leak(tmp):

@@ -1,9 +1,10 @@
 // The kernels sphark offers (case key sph.kernel) and the one dispatch from the runtime name
 // to a compile-time kernel type. Adding a kernel: a header in kernels/ (radial_kernel.hpp says
 // what it defines), its KernelKind, one line in kernel_kinds and one in each of the two
-// dispatches below, and the two files that compile its pair loop (src/hydro/pair_loop_NAME.cpp
-// and _avx2.cpp, three lines each). The case reader, the Rhs, the set-up and the kernel tests
-// pick it up from here.
+// dispatches below, and the six files that compile its pair loops, one per instruction set for
+// each scheme (src/hydro/pair_loop_NAME.cpp, _avx2.cpp, _avx512.cpp and
+// src/hydro/modern_loop_NAME.cpp, _avx2.cpp, _avx512.cpp, a few lines each). The case reader, the
+// Rhs, the set-up and the kernel tests pick it up from here.
 #pragma once
 
 #include <array>

@@ -1204,7 +1204,23 @@ BOOST_FIXTURE_TEST_CASE(dataset_layout_is_sized, NoLeakedHandles) {
                *problem);
     // read_output refuses it with the same words, before libhdf5 opens the file.
     BOOST_TEST(contains(thrown_message([&] { read_output(path); }), "its layout message"));
+  }  // A dataset whose datatype is committed (a shared message: a reference, not sized) passes.
+  const std::string path = dir.file("committed.h5");
+  {
+    const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    const hid_t type = H5Tcopy(H5T_NATIVE_DOUBLE);
+    BOOST_TEST(H5Tcommit2(f, "real", type, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT) >= 0);
+    const hsize_t five = 5;
+    const hid_t space = H5Screate_simple(1, &five, nullptr);
+    const hid_t d = H5Dcreate2(f, "values", type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    BOOST_TEST(H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values) >= 0);
+    H5Dclose(d);
+    H5Sclose(space);
+    H5Tclose(type);
+    BOOST_TEST(H5Fclose(f) >= 0);
   }
+  const auto committed = object_header_problem(path);
+  BOOST_TEST(!committed.has_value(), (committed ? *committed : ""));
 }
 
 BOOST_AUTO_TEST_SUITE_END()

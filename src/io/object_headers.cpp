@@ -166,13 +166,19 @@ class Walk {
       file_.read(p, h, header);
       const unsigned type = version2_ ? h[0] : static_cast<unsigned>(little_endian(h, 2));
       const std::uint64_t size = version2_ ? little_endian(h + 1, 2) : little_endian(h + 2, 2);
+      // Flags bit 1: the message is shared, stored elsewhere (a committed datatype, a shared
+      // message table); what is here is a reference, not sized as the message itself.
+      const bool shared = ((version2_ ? h[3] : h[4]) & 0x02) != 0;
       const std::uint64_t data = p + header;
       if (size > end - data)
         return where() + " has a message of " + std::to_string(size) + " bytes at byte " + std::to_string(p) + ", past its chunk";
       std::vector<unsigned char> m(size);
       if (size > 0) file_.read(data, m.data(), size);
       const std::size_t pair = sb_.offsets + sb_.lengths;
-      if (type == continuation_message) {
+      if (shared) {
+        if (type == datatype_message) dataset_.element.reset();  // a committed datatype: not sized here
+        if (type == dataspace_message) dataset_.count.reset();
+      } else if (type == continuation_message) {
         if (size < pair) return where() + " has a short continuation message at byte " + std::to_string(p);
         const Chunk next{sb_.base + address(m.data()), length(m.data() + sb_.offsets), false};
         if (version2_ && next.size < 8)

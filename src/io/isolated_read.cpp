@@ -61,6 +61,9 @@ InIsolatedRead::~InIsolatedRead() { inside = outer_; }
 
 std::optional<std::string> read_in_child(const std::string& path_words, std::uintmax_t file_bytes,
                                          const std::function<void()>& read, const ChildReadLimits& limits) {
+  // The child's messages made before it exists: after a std::bad_alloc it must not allocate.
+  const std::string no_memory = path_words + ": not enough memory to read the file";
+  const std::string failed = path_words + ": reading the file failed";
   int fds[2];
   if (::pipe2(fds, O_CLOEXEC) != 0) return std::nullopt;
   const pid_t pid = ::fork();
@@ -80,11 +83,11 @@ std::optional<std::string> read_in_child(const std::string& path_words, std::uin
     try {
       read();
     } catch (const std::bad_alloc&) {
-      child_exit(fds[1], (path_words + ": not enough memory to read the file").c_str(), 2);
+      child_exit(fds[1], no_memory.c_str(), 2);
     } catch (const std::exception& e) {
       child_exit(fds[1], e.what(), 2);
     } catch (...) {
-      child_exit(fds[1], (path_words + ": reading the file failed").c_str(), 2);
+      child_exit(fds[1], failed.c_str(), 2);
     }
     child_exit(fds[1], "", 0);
   }
@@ -103,7 +106,14 @@ std::optional<std::string> read_in_child(const std::string& path_words, std::uin
     pollfd p{fds[0], POLLIN, 0};
     const int ready = ::poll(&p, 1, static_cast<int>(std::min<long long>(left.count(), 1000)));
     if (ready < 0 && errno == EINTR) continue;
-    if (ready <= 0) continue;
+    if (ready < 0) {  // the child cannot be watched: stop it, read as without isolation
+      ::close(fds[0]);
+      ::kill(pid, SIGKILL);
+      while (::waitpid(pid, nullptr, 0) < 0 && errno == EINTR) {
+      }
+      return std::nullopt;
+    }
+    if (ready == 0) continue;
     char buffer[4096];
     const ssize_t n = ::read(fds[0], buffer, sizeof buffer);
     if (n < 0 && errno == EINTR) continue;

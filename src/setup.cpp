@@ -292,6 +292,11 @@ void check_memory(const Scene& scene, SetupPlan& plan) {
                     (inflow ? "; lower boundary.inflow.density or particles.count" : "; lower particles.count"));
 }
 
+// Particles within a ball of radius `ratio` spacings of a lattice (its length, area or volume).
+double neighbours_within(double ratio, int D) {
+  return D == 1 ? 2.0 * ratio : D == 2 ? std::numbers::pi * ratio * ratio : 4.0 / 3.0 * std::numbers::pi * ratio * ratio * ratio;
+}
+
 // The checks that follow the spacing, common to regions and disks: h, the kernel support, the
 // first CFL step and the number of steps.
 // `at_rest_without_force`: nothing at all can accelerate the gas or carry a signal at the start
@@ -315,7 +320,7 @@ void check_plan(const Scene& scene, SetupPlan& plan, bool at_rest_without_force,
   // (Adaptive h: every particle's h is h_factor times its own spacing.)
   const double ratio = scene.scheme.adaptive_h ? k.support * scene.h_factor : k.support * plan.h / plan.spacing_min;
   const int D = scene.dimension;
-  plan.neighbours = D == 1 ? 2.0 * ratio : D == 2 ? std::numbers::pi * ratio * ratio : 4.0 / 3.0 * std::numbers::pi * ratio * ratio * ratio;
+  plan.neighbours = neighbours_within(ratio, D);
   if (!(plan.neighbours <= max_neighbours))
     throw CaseError("particles.h_factor = " + num(scene.h_factor) + ": the densest particles (spacing " + num(plan.spacing_min) +
                     ") would have about " + num(plan.neighbours) + " neighbours within the kernel support " + num(k.support * plan.h) +
@@ -385,7 +390,7 @@ void check_inflow_zone(const Scene& scene, const SetupPlan& plan) {
                     "): the inflow would not be resolved; boundary.inflow.density must be above m / support^D = " +
                     num(plan.mass / std::pow(support, D)) + " (or raise particles.h_factor)");
   const double ratio = support / spacing;
-  const double neighbours = D == 1 ? 2.0 * ratio : D == 2 ? std::numbers::pi * ratio * ratio : 4.0 / 3.0 * std::numbers::pi * ratio * ratio * ratio;
+  const double neighbours = neighbours_within(ratio, D);
   if (!(neighbours <= max_neighbours))
     throw CaseError(head + ": each would have about " + num(neighbours) + " neighbours within the kernel support " + num(support) +
                     ", more than " + num(max_neighbours) + "; lower boundary.inflow.density towards the gas's");

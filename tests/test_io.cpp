@@ -30,7 +30,7 @@
 #include "sphark/io/isolated_read.hpp"
 #include "../src/io/isolated_read.hpp"  // the child of isolated reads, tested alone
 #include "../src/io/global_heap.hpp"      // the global heap check, on the fuzzer's file
-#include "../src/io/object_headers.hpp"    // the root attribute check, on hand-made files
+#include "../src/io/object_headers.hpp"    // the walk of object headers, on hand-made files
 
 namespace fs = std::filesystem;
 using namespace sphark::io;

@@ -92,7 +92,7 @@ class Ctx {
 
   // Before libhdf5 opens the file: its objects' attribute messages, which libhdf5 decodes
   // without bounds (object_headers.hpp), sized from the file's bytes; an unsound one refuses it.
-  void check_root_attributes() const {
+  void check_object_headers() const {
     std::optional<std::string> problem;
     try {
       problem = detail::object_header_problem(file_);
@@ -1137,7 +1137,7 @@ OutputFile read_output_here(const std::string& path) {
 #endif
   if (is_hdf5 < 0) ctx.fail("cannot read the file");
   if (is_hdf5 == 0) ctx.fail_plain("not an HDF5 file");
-  ctx.check_root_attributes();
+  ctx.check_object_headers();
   Handle file(ctx, H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose,
               "cannot open the file");
   const hid_t f = file.get();

@@ -48,10 +48,19 @@ set_target_properties(sphark PROPERTIES POSITION_INDEPENDENT_CODE ON)
 # AVX2 + FMA (a target pragma inside, not -mavx2: see src/hydro/pair_traversal.hpp), chosen at
 # run time only on a CPU that has them (__builtin_cpu_supports): the build stays portable, no
 # -march=native.
+# The modern loops' AVX2 and baseline builds also without trapping math: the loops branch
+# around arithmetic (kernel pieces, the clamp of q folded into them), which GCC 12 if-converts
+# for AVX2 and SSE2 only when a floating-point operation may not trap; with trapping math those
+# builds stayed scalar (tests/build/vectorised.sh). sphark never unmasks a floating-point
+# exception. The AVX-512 builds mask such branches and vectorise as they are: their flags, and
+# so their results, stay as they were (with the option their last bits move).
 file(GLOB SPHARK_PAIR_LOOP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/hydro/pair_loop_*.cpp
-     ${PROJECT_SOURCE_DIR}/src/hydro/modern_loop_*.cpp)
+     ${PROJECT_SOURCE_DIR}/src/hydro/modern_loop_*_avx512.cpp)
+file(GLOB SPHARK_MODERN_LOOP_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/hydro/modern_loop_*.cpp)
+list(FILTER SPHARK_MODERN_LOOP_SOURCES EXCLUDE REGEX "_avx512\\.cpp$")
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   set_source_files_properties(${SPHARK_PAIR_LOOP_SOURCES} PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
+  set_source_files_properties(${SPHARK_MODERN_LOOP_SOURCES} PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 endif()
 
 # ---- benchmarks (linked by the command and the tests; not installed) -------------------

@@ -119,12 +119,13 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
     double af;   // α f (f: the Balsara factor after pass 1); 0 without viscosity
   };
   // Pass 1's sums: Σ m_j ∂W_ij/∂h_i, Σ m_j F_i u_ij·r_ij, Σ m_j F_i (u_ij × r_ij).
+  // 3D: j's share of dwdh, div, curl x, y in one 4-lane fused multiply-add (fma4, pair_isa.hpp).
   static constexpr int curl_components = D == 3 ? 3 : 1;
   struct Sums1 {
     double dwdh, div;
     double curl[curl_components];
   };
-  // Pass 2's sums: du/dt (9'), dE/dt (8'), max μ.
+  // Pass 2's sums: du/dt (9'), dE/dt (8'), max μ; 3D: j's a_x, a_y, a_z, dE/dt in one fma4.
   struct Sums2 {
     double a[D];
     double de, mu_max;
@@ -340,7 +341,20 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
     }
     const double mi = pi.m;
     Sums1* S = s1_.data();
-    for (std::size_t t = 0; t < m; ++t) {
+    std::size_t t0 = 0;
+#if defined(SPHARK_KERNEL_AVX2) || defined(SPHARK_KERNEL_AVX512)
+    // 3D: j's share four lanes at a time, each lane the scalar loop's own m_i · term + sum
+    // (bitwise the same; measured 5-8% faster in 3D, 2-8% slower in 2D, where it is not used).
+    if constexpr (D == 3) {
+      static_assert(offsetof(Sums1, div) == sizeof(double) && offsetof(Sums1, curl) == 2 * sizeof(double));
+      for (; t0 < m; ++t0) {
+        Sums1& sj = S[NJ[t0]];
+        fma4(&sj.dwdh, mi, mi, mi, mi, T0[t0], T1[t0], TC[0][t0], TC[1][t0]);
+        sj.curl[2] += mi * TC[2][t0];
+      }
+    }
+#endif
+    for (std::size_t t = t0; t < m; ++t) {
       Sums1& sj = S[NJ[t]];
       sj.dwdh += mi * T0[t];
       sj.div += mi * T1[t];
@@ -434,7 +448,22 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
     double mu_max = s2_[k].mu_max;
     const double mi = pi.m;
     Sums2* S = s2_.data();
-    for (std::size_t t = 0; t < m; ++t) {
+    std::size_t t0 = 0;
+#if defined(SPHARK_KERNEL_AVX2) || defined(SPHARK_KERNEL_AVX512)
+    // 3D: j's a and dE/dt in one fma4 (lanes: (m_i G) r_d + a_d, m_i · term + dE/dt, as the
+    // scalar loop's), μ apart.
+    if constexpr (D == 3) {
+      static_assert(offsetof(Sums2, de) == D * sizeof(double));
+      for (; t0 < m; ++t0) {
+        Sums2& sj = S[NJ[t0]];
+        const double mg = mi * TG[t0];
+        fma4(sj.a, mg, mg, mg, mi, NDX[0][t0], NDX[1][t0], NDX[2][t0], TE[t0]);
+        sj.mu_max = TM[t0] > sj.mu_max ? TM[t0] : sj.mu_max;
+        mu_max = TM[t0] > mu_max ? TM[t0] : mu_max;
+      }
+    }
+#endif
+    for (std::size_t t = t0; t < m; ++t) {
       Sums2& sj = S[NJ[t]];
       for (int d = 0; d < D; ++d) sj.a[d] += mi * TG[t] * NDX[d][t];
       sj.de += mi * TE[t];

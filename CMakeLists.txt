@@ -10,11 +10,29 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 
 option(SPHARK_BUILD_TESTS "Build the Boost.Test suite" ON)
+option(SPHARK_MPI "Build with MPI (Open MPI): the state becomes an MPI vector (issue 13)" ON)
 
 # Dependencies: Debian packages only (README "Dependencies").
 #   libsundials-dev libeigen3-dev libboost-test-dev libhdf5-dev libtomlplusplus-dev libcli11-dev
-#   libmuparser-dev
-find_package(SUNDIALS 6.4 REQUIRED COMPONENTS arkode cvode nvecserial)
+#   libmuparser-dev libopenmpi-dev openmpi-bin (MPI: optional, -DSPHARK_MPI=OFF builds without it)
+# MPI (issue 13): the state is SUNDIALS' MPIPlusX vector over sphark's node-local vector, so MPI
+# and SUNDIALS' nvecmpiplusx come together. Without MPI the library and the command still build
+# and run in one process; the one macro SPHARK_HAVE_MPI (a public definition) guards the MPI code.
+set(SPHARK_HAVE_MPI OFF)
+set(SPHARK_SUNDIALS_COMPONENTS arkode cvode nvecserial)
+if(SPHARK_MPI)
+  find_package(MPI COMPONENTS C CXX)
+  if(MPI_FOUND)
+    set(SPHARK_HAVE_MPI ON)
+    list(APPEND SPHARK_SUNDIALS_COMPONENTS nvecmpiplusx)
+  else()
+    message(WARNING "sphark: MPI not found, building without it (runs in one process only). "
+                    "Install Open MPI (Debian: apt-get install libopenmpi-dev openmpi-bin) and configure again, "
+                    "or pass -DSPHARK_MPI=OFF to build without MPI on purpose.")
+  endif()
+endif()
+message(STATUS "sphark: MPI ${SPHARK_HAVE_MPI}")
+find_package(SUNDIALS 6.4 REQUIRED COMPONENTS ${SPHARK_SUNDIALS_COMPONENTS})
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus REQUIRED)
@@ -43,6 +61,11 @@ target_link_libraries(sphark
   PRIVATE tomlplusplus::tomlplusplus HDF5::HDF5 ${MUPARSER_LIBRARY})  # targets: exported by name (cmake/install.cmake)
 target_include_directories(sphark PRIVATE ${HDF5_C_INCLUDE_DIRS} ${MUPARSER_INCLUDE_DIR})
 set_target_properties(sphark PROPERTIES POSITION_INDEPENDENT_CODE ON)
+if(SPHARK_HAVE_MPI)
+  # Public: include/sphark/parallel/communicator.hpp takes an MPI_Comm; consumers see the macro.
+  target_compile_definitions(sphark PUBLIC SPHARK_HAVE_MPI=1)
+  target_link_libraries(sphark PUBLIC SUNDIALS::nvecmpiplusx MPI::MPI_CXX)
+endif()
 # The pair loops (src/hydro/pair_loop_*.cpp and modern_loop_*.cpp, one file per kernel and instruction set): std::sqrt
 # without its errno path (it blocks vectorisation). The *_avx2.cpp files are the same code for
 # AVX2 + FMA (a target pragma inside, not -mavx2: see src/hydro/pair_traversal.hpp), chosen at

@@ -1,6 +1,6 @@
 # Tests that drive the built `sphark` command, the installed package and ParaView (issue 7).
 # Labels: "cli" (command line: bad inputs, overwrite, unwritable output, SIGKILL, restart,
-# blow-ups, logs), "install" (cmake --install + the C++ and C consumers), "paraview"
+# blow-ups, logs), "mpi" (the command under mpirun), "install" (cmake --install + the C++ and C consumers), "paraview"
 # (pvpython offscreen). All run by default; `ctest -L unit` runs the unit tests only.
 if(NOT SPHARK_BUILD_TESTS)
   return()
@@ -79,4 +79,18 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND CMAKE_SYSTEM_PROCESSOR MATCHES 
   add_test(NAME build_pair_loops_vectorised
            COMMAND ${PROJECT_SOURCE_DIR}/tests/build/vectorised.sh ${PROJECT_BINARY_DIR}/CMakeFiles/sphark.dir/src/hydro)
   set_tests_properties(build_pair_loops_vectorised PROPERTIES LABELS "build" TIMEOUT 60)
+endif()
+
+# The command under mpirun (issue 13, step 1): `mpirun -np 1` bitwise the plain run for every
+# integrator (and through inflow/outflow's changes of the particle set); 2 ranks refused cleanly.
+# Label "mpi"; only when built with MPI. Each test starts its own mpirun (as root, oversubscribed).
+if(SPHARK_HAVE_MPI)
+  set(_cli_mpi_tests refused_np2)
+  foreach(m rk2 arkode_fixed arkode_adaptive cvode)
+    list(APPEND _cli_mpi_tests bitwise_shock_tube_2d_${m} bitwise_channel_subsonic_2d_${m})
+  endforeach()
+  sphark_cli_tests(cli_mpi_tests.py cli_mpi 300 ${_cli_mpi_tests})
+  foreach(t ${_cli_mpi_tests})
+    set_tests_properties(cli_mpi_${t} PROPERTIES LABELS "mpi")
+  endforeach()
 endif()

@@ -7,8 +7,9 @@
 #   find_package(sphark 0.1 REQUIRED)
 #   target_link_libraries(my_solver PRIVATE sphark::sphark)
 # The config finds the dependencies of the public headers (SUNDIALS arkode/cvode/nvecserial,
-# Eigen3, OpenMP) and, for a static library, also the ones linked PRIVATE (HDF5 C, toml++),
-# whose libraries a static archive's users must link.
+# Eigen3, OpenMP; built with MPI also MPI C/CXX and SUNDIALS nvecmpiplusx) and, for a static
+# library, also the ones linked PRIVATE (HDF5 C, toml++), whose libraries a static archive's
+# users must link.
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 

@@ -485,6 +485,7 @@ StartPoint load_restart(const Scene& scene, const std::string& file, long k) {
 }
 
 RunSummary run(const Scene& scene, const RunOptions& opt) {
+  parallel::require_one_rank(opt.communicator);  // before any file is touched
   const auto wall0 = Clock::now();
   RunSummary summary;
   summary.output = !opt.output.empty() ? opt.output : !scene.output.file.empty() ? scene.output.file : scene.name + ".h5";
@@ -510,7 +511,7 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
   }
   const double start_time = start ? start->time : 0.0;
   const long step0 = start ? start->step : 0;
-  Simulation sim(scene, opt.threads, std::move(start));
+  Simulation sim(scene, opt.threads, std::move(start), opt.communicator);
   const SphSystem& system = sim.system();
   summary.start_time = start_time;
   summary.start_step = step0;
@@ -524,7 +525,8 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
     *log << "sphark: " << scene.name << ": " << summary.particles << " particles"
          << (boundary_particles > 0 ? " (+" + std::to_string(boundary_particles) + " boundary)" : std::string())
          << ", D = " << scene.dimension << ", spacing " << summary.spacing << ", h " << system.h() << ", "
-         << sim.integrator().description() << ", to t = " << scene.end_time() << " -> " << summary.output << "\n";
+         << sim.integrator().description() << ", to t = " << scene.end_time() << " -> " << summary.output
+         << (opt.communicator.is_mpi() ? ", MPI: 1 rank (the state an MPIPlusX vector)" : "") << "\n";
   if (log && !opt.restart.empty())
     *log << "sphark: restart from " << opt.restart << " snapshot " << restart_index << ": t = " << start_time
          << ", step " << step0 << "\n";

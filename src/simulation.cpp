@@ -57,7 +57,9 @@ std::string describe_failure(const IntegrationError& e, long step_offset) {
   return msg.str();
 }
 
-Simulation::Simulation(const Scene& scene, int threads, std::optional<StartPoint> start) : scene_(scene) {
+Simulation::Simulation(const Scene& scene, int threads, std::optional<StartPoint> start, parallel::Communicator comm)
+    : scene_(scene) {
+  parallel::require_one_rank(comm);
   ic_ = make_initial_conditions(scene_);
   try {
     system_ = make_scene_system(scene_, ic_);
@@ -65,7 +67,7 @@ Simulation::Simulation(const Scene& scene, int threads, std::optional<StartPoint
     throw CaseError(scene_.name + ": " + e.what());
   }
   system_->set_threads(threads);
-  vectors_ = std::make_shared<StateVectors>(threads);
+  vectors_ = std::make_shared<StateVectors>(threads, comm);
   if (start && start->particles) {
     try {
       system_->restore_particle_set(*start->particles);

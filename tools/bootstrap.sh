@@ -7,7 +7,8 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${SPHARK_BUILD_DIR:-$here/build}"
 
 packages=(cmake g++ make libsundials-dev libeigen3-dev libboost-test-dev libhdf5-dev
-          libtomlplusplus-dev libcli11-dev libmuparser-dev python3-h5py python3-matplotlib python3-numpy)
+          libtomlplusplus-dev libcli11-dev libmuparser-dev libopenmpi-dev openmpi-bin
+          python3-h5py python3-matplotlib python3-numpy)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

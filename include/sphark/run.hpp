@@ -37,6 +37,11 @@ struct RunOptions {
   // skipped; the restart state is the new file's first snapshot (if initial_snapshot).
   std::string restart;
   long restart_snapshot = -1;
+  // The ranks of the run (the CLI: parallel::Communicator::world()); the serial one by default.
+  // An MPI communicator makes the state an MPI vector; more than one rank is not supported yet
+  // (domain decomposition, issue 13): run() refuses it with std::invalid_argument, before it
+  // touches any file.
+  parallel::Communicator communicator;
 };
 
 struct RunSummary {

@@ -69,8 +69,11 @@ std::string describe_failure(const IntegrationError& e, long step_offset);
 class Simulation {
  public:
   // The scene's set-up (CaseError for a scene that cannot be set up), on `threads` Rhs threads
-  // (0: OpenMP's default); from `start` instead of t = 0 when given.
-  explicit Simulation(const Scene& scene, int threads = 0, std::optional<StartPoint> start = std::nullopt);
+  // (0: OpenMP's default); from `start` instead of t = 0 when given; the state an MPI vector over
+  // `comm` when that is an MPI communicator (integrate/vectors.hpp; one rank only until domain
+  // decomposition lands, issue 13).
+  explicit Simulation(const Scene& scene, int threads = 0, std::optional<StartPoint> start = std::nullopt,
+                      parallel::Communicator comm = {});
   ~Simulation();
   Simulation(const Simulation&) = delete;
   Simulation& operator=(const Simulation&) = delete;

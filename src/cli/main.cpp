@@ -5,10 +5,12 @@
 
 #include <iostream>
 #include <new>
+#include <optional>
 
 #include "commands.hpp"
 #include "options.hpp"
 #include "sphark/io/isolated_read.hpp"
+#include "sphark/parallel/communicator.hpp"
 #include "sphark/run.hpp"
 
 namespace {
@@ -41,6 +43,26 @@ int sphark_main(int argc, char** argv) {
   return sphark::exit_bad_input;
 }
 
+// Under mpirun (or srun), MPI lives as long as this function: initialised first, finalised on
+// every return and every exception (the Session's destructor). Until domain decomposition lands
+// (issue 13) every command refuses more than one rank, with one message from rank 0 and the
+// status of a bad input on every rank: none waits for another.
+int mpi_main(int argc, char** argv) {
+  std::optional<sphark::parallel::Session> mpi;
+  try {
+    mpi.emplace(argc, argv);
+  } catch (const std::exception& e) {
+    std::cerr << "sphark: cannot start MPI: " << e.what() << "\n";
+    return sphark::cli::exit_unexpected;
+  }
+  const auto world = sphark::parallel::Communicator::world();
+  if (world.size() > 1) {
+    if (world.is_root()) std::cerr << "sphark: " << sphark::parallel::more_than_one_rank_message(world.size()) << "\n";
+    return sphark::exit_bad_input;
+  }
+  return sphark_main(argc, argv);
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -51,7 +73,7 @@ int main(int argc, char** argv) {
   // command reads such files in a child process first (isolated_read.hpp).
   sphark::io::set_isolated_reads(true);
   try {
-    return sphark_main(argc, argv);
+    return mpi_main(argc, argv);
   } catch (const std::bad_alloc&) {
     std::cerr << "sphark: out of memory\n";
   } catch (const std::exception& e) {

@@ -38,6 +38,7 @@ int run_command(const std::string& case_path, const std::vector<std::string>& se
   opt.log = &std::cerr;
   opt.restart = restart;
   opt.restart_snapshot = restart_snapshot;
+  opt.communicator = ::sphark::parallel::Communicator::world();  // MPI's under mpirun (main.cpp)
   try {
     const auto summary = ::sphark::run(scene, opt);
     return summary.failed ? ::sphark::exit_run_failed : ::sphark::exit_ok;

@@ -643,8 +643,10 @@ N_Vector new_state_vector(SUNContext ctx, std::size_t length, int threads, std::
 
 bool is_state_vector(N_Vector v) { return v && v->ops && v->ops->nvgetvectorid == get_id; }
 
-bool error_weights(N_Vector y, double rtol, double atol, N_Vector w) {
-  const std::size_t n = static_cast<std::size_t>(N_VGetLength(y));
+bool error_weights(N_Vector y_given, double rtol, double atol, N_Vector w_given) {
+  // An MPIPlusX vector's weights are its local vector's (on its threads, this rank's values).
+  N_Vector y = local_vector(y_given), w = local_vector(w_given);
+  const std::size_t n = local_length(y);
   const double* yd = N_VGetArrayPointer(y);
   double* wd = N_VGetArrayPointer(w);
   // Each operation rounded as SUNDIALS' sequence rounds it (no contraction in this file).

@@ -32,16 +32,18 @@ METHODS = {
 # Reduced: a few hundred steps, every snapshot still compared.
 CASES = {
     "shock_tube_2d": ["--set", "output.times=[0.005, 0.01]"],
-    "channel_subsonic_2d": ["--set", "particles.count=2000", "--set", "output.times=[0.05, 0.1]"],
+    "channel_subsonic_2d": ["--set", "particles.count=2000", "--set", "output.times=[0.1, 0.3]"],
 }
 MPI_ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
                OMPI_MCA_rmaps_base_oversubscribe="1")
 MARK = "MPI: 1 rank"  # the run's first line under MPI
 
 
-def fail(msg):
-    print("FAIL: " + msg, flush=True)
-    sys.exit(1)
+# fail() is cli_tests.py's; contents() and same() (every dataset and attribute of a group, and
+# bitwise equality) are cli_restart_tests.py's.
+import cli_tests as base  # noqa: E402
+from cli_tests import fail  # noqa: E402
+from cli_restart_tests import contents, same  # noqa: E402
 
 
 def mpirun():
@@ -62,25 +64,8 @@ def command(args, cwd, ranks=None, timeout=TIMEOUT):
         p = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
     except subprocess.TimeoutExpired:
         fail("%s did not end within %d s (a rank waits for another?)" % (" ".join(cmd), timeout))
+        return -1, "", "timed out"
     return p.returncode, p.stdout, p.stderr
-
-
-def contents(group):
-    """{path: value} of every dataset and attribute under an HDF5 group."""
-    out = {"@" + k: v for k, v in group.attrs.items()}
-
-    def visit(name, obj):
-        if isinstance(obj, h5py.Dataset):
-            out[name] = obj[()]
-        for k, v in obj.attrs.items():
-            out[name + "@" + k] = v
-    group.visititems(visit)
-    return out
-
-
-def same(a, b):
-    a, b = np.asarray(a), np.asarray(b)
-    return a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
 
 
 def bitwise_test(tmp, case, method):
@@ -112,7 +97,9 @@ def bitwise_test(tmp, case, method):
         snaps = len(P["snapshots"])
         steps = int(P["diagnostics"]["step"][()][-1])
         if case.startswith("channel"):
-            # The particle set changed (inflow created particles): the vectors were made again.
+            # The particle set changed (inflow created particles). The state's length changes too
+            # between t = 0.1 and 0.3 (the vectors are made again: 12 N_VMake_MPIPlusX for ARKODE
+            # fixed-step to t = 0.3 against 4 to t = 0.1, counted with gdb), not at the snapshots.
             ordered = sorted(P["snapshots"], key=lambda s: (len(s), s))
             first, last = P["snapshots"][ordered[0]], P["snapshots"][ordered[-1]]
             if int(last["boundary"].attrs["next_id"]) <= int(first["boundary"].attrs["next_id"]):
@@ -162,4 +149,7 @@ if __name__ == "__main__":
             bitwise_test(tmp, rest[:-len(method) - 1], method)
         else:
             globals()["test_" + NAME](tmp)
+    if base.FAILURES:  # only with SPHARK_CLI_KEEP_GOING: else fail() has exited
+        print("%s: %d failure(s)" % (NAME, len(base.FAILURES)))
+        sys.exit(1)
     print("PASS", NAME)

@@ -1,4 +1,5 @@
 // sphark run CASE [--set KEY=VALUE]... [-o FILE] [--restart FILE [--restart-snapshot K]]
+#include <sched.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -39,6 +40,14 @@ int run_command(const std::string& case_path, const std::vector<std::string>& se
   opt.restart = restart;
   opt.restart_snapshot = restart_snapshot;
   opt.communicator = ::sphark::parallel::Communicator::world();  // MPI's under mpirun (main.cpp)
+  // Open MPI's mpirun binds a rank to one core by default (up to 2 ranks): --threads N would then
+  // put N threads on one core, a slowdown nothing else reports.
+  cpu_set_t cpus;
+  if (opt.communicator.is_mpi() && threads > 1 && !quiet && sched_getaffinity(0, sizeof cpus, &cpus) == 0 &&
+      CPU_COUNT(&cpus) < threads)
+    std::cerr << "sphark: warning: --threads " << threads << ", but mpirun lets this rank run on " << CPU_COUNT(&cpus)
+              << " CPU(s) only: the threads share them. Give the rank its cores: mpirun --map-by slot:PE=" << threads
+              << " (or --bind-to none)\n";
   try {
     const auto summary = ::sphark::run(scene, opt);
     return summary.failed ? ::sphark::exit_run_failed : ::sphark::exit_ok;

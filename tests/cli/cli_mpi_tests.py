@@ -58,7 +58,8 @@ def command(args, cwd, ranks=None, timeout=TIMEOUT):
     cmd = [SPHARK] + args
     env = None
     if ranks is not None:
-        cmd = [mpirun(), "--oversubscribe", "-np", str(ranks)] + cmd
+        # Unbound: Open MPI would bind the rank to one core, and --threads 2 share it.
+        cmd = [mpirun(), "--oversubscribe", "--bind-to", "none", "-np", str(ranks)] + cmd
         env = MPI_ENV
     try:
         p = subprocess.run(cmd, cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
@@ -78,6 +79,8 @@ def bitwise_test(tmp, case, method):
     code, _, err_mpi = command(args + ["-o", "mpi.h5"], tmp, ranks=1)
     if code != 0:
         fail("mpirun -np 1: exit %d: %s" % (code, err_mpi))
+    if "warning" in err_mpi:
+        fail("mpirun -np 1 --bind-to none: a warning: %s" % err_mpi)
     if MARK not in err_mpi:
         fail("mpirun -np 1: the run does not say it runs under MPI (%r missing): %s" % (MARK, err_mpi))
     compared = 0

@@ -28,7 +28,9 @@ N_Vector local_vector(N_Vector v) {
 
 StateVectors::StateVectors(int threads, parallel::Communicator comm) : threads_(threads), comm_(comm) {
 #ifdef SPHARK_HAVE_MPI
-  // SUNContext_Create takes a pointer to the communicator (SUNDIALS 6.x); null when serial.
+  // SUNContext_Create takes a pointer to the communicator (SUNDIALS 6.x); null when serial. It
+  // does not keep the pointer (6.4.1's sundials_context.c hands it only to a profiler or logger
+  // built with MPI, neither in Debian's build), so a local copy is enough.
   MPI_Comm c = comm_.mpi_comm();
   void* sun_comm = comm_.is_mpi() ? static_cast<void*>(&c) : nullptr;
 #else

@@ -16,7 +16,6 @@ import os
 import shutil
 import subprocess
 import sys
-import tempfile
 
 import h5py
 import numpy as np
@@ -143,16 +142,9 @@ def test_refused_np2(tmp):
 
 
 if __name__ == "__main__":
-    with tempfile.TemporaryDirectory(prefix="sphark-mpi-") as tmp:
-        if NAME.startswith("bitwise_"):
-            rest = NAME[len("bitwise_"):]
-            method = next((m for m in METHODS if rest.endswith("_" + m)), None)
-            if method is None:
-                fail("unknown test %s" % NAME)
-            bitwise_test(tmp, rest[:-len(method) - 1], method)
-        else:
-            globals()["test_" + NAME](tmp)
-    if base.FAILURES:  # only with SPHARK_CLI_KEEP_GOING: else fail() has exited
-        print("%s: %d failure(s)" % (NAME, len(base.FAILURES)))
-        sys.exit(1)
-    print("PASS", NAME)
+    # cli_tests.main runs test_NAME: one bitwise test per case and method.
+    tests = dict(globals())
+    for c in CASES:
+        for m in METHODS:
+            tests["test_bitwise_%s_%s" % (c, m)] = (lambda c, m: lambda tmp: bitwise_test(tmp, c, m))(c, m)
+    base.main(tests, "sphark-mpi-")

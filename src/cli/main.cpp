@@ -55,6 +55,18 @@ int mpi_main(int argc, char** argv) {
     std::cerr << "sphark: cannot start MPI: " << e.what() << "\n";
     return sphark::cli::exit_unexpected;
   }
+#ifndef SPHARK_HAVE_MPI
+  // Built without MPI, world() is one rank whatever the launcher started: each of its ranks
+  // would run the whole problem and write the same file.
+  if (const auto launched = sphark::parallel::launcher_ranks(); launched.size > 1) {
+    if (launched.rank == 0)
+      std::cerr << "sphark: launched on " << launched.size
+                << " ranks by an MPI launcher, but this sphark is built without MPI (MPI not found at configure "
+                   "time, or -DSPHARK_MPI=OFF): every rank would run the whole problem. Run it without mpirun, "
+                   "or build it with Open MPI (libopenmpi-dev)\n";
+    return sphark::exit_bad_input;
+  }
+#endif
   const auto world = sphark::parallel::Communicator::world();
   if (world.size() > 1) {
     if (world.is_root()) std::cerr << "sphark: " << sphark::parallel::more_than_one_rank_message(world.size()) << "\n";

@@ -1,7 +1,9 @@
 // The communicator (include/sphark/parallel/communicator.hpp).
 #include "sphark/parallel/communicator.hpp"
 
+#include <algorithm>
 #include <cstdlib>
+#include <initializer_list>
 #include <stdexcept>
 #include <vector>
 
@@ -23,6 +25,18 @@ bool launched_by_mpi() {
   for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "PMI_RANK", "PMI_SIZE"})
     if (std::getenv(name)) return true;
   return false;
+}
+
+LauncherRanks launcher_ranks() {
+  auto first = [](std::initializer_list<const char*> names) -> int {
+    for (const char* name : names)
+      if (const char* v = std::getenv(name)) return std::atoi(v);
+    return -1;
+  };
+  LauncherRanks r;
+  r.size = std::max(0, first({"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "SLURM_NTASKS"}));
+  r.rank = std::max(0, first({"OMPI_COMM_WORLD_RANK", "PMIX_RANK", "PMI_RANK", "SLURM_PROCID"}));
+  return r;
 }
 
 #ifdef SPHARK_HAVE_MPI

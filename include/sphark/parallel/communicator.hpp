@@ -77,6 +77,14 @@ void require_one_rank(const Communicator& comm);
 // nothing of it (README "MPI").
 bool launched_by_mpi();
 
+// The number of ranks and this process's rank as a launcher's environment gives them
+// (OMPI_COMM_WORLD_SIZE/RANK, PMI_SIZE/RANK, PMIX_RANK, SLURM_NTASKS/PROCID); size 0 when it
+// gives none. What a sphark built without MPI can know of being started on several ranks.
+struct LauncherRanks {
+  int size = 0, rank = 0;
+};
+LauncherRanks launcher_ranks();
+
 // MPI for the lifetime of a program (the command's main): MPI_Init_thread with
 // MPI_THREAD_FUNNELED (the Rhs runs OpenMP threads; only the main thread calls MPI) when built
 // with MPI and `launched_by_mpi()`, MPI_Finalize when destroyed — on every return from main,

@@ -85,6 +85,14 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   set_source_files_properties(${SPHARK_PAIR_LOOP_SOURCES} PROPERTIES COMPILE_OPTIONS "-fno-math-errno")
   set_source_files_properties(${SPHARK_MODERN_LOOP_SOURCES} PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 endif()
+# sphark's N_Vector operations (src/integrate/state_vector_ops*.cpp: baseline, AVX2 and AVX-512
+# builds by a target pragma, chosen at run time like the pair loops): no contraction of a
+# product and a sum into a fused multiply-add (AVX-512 implies FMA), so that the three builds
+# give bitwise the same results, those of SUNDIALS' serial vector.
+file(GLOB SPHARK_VECTOR_OPS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/integrate/state_vector_ops*.cpp)
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(${SPHARK_VECTOR_OPS_SOURCES} PROPERTIES COMPILE_OPTIONS "-ffp-contract=off")
+endif()
 
 # ---- benchmarks (linked by the command and the tests; not installed) -------------------
 file(GLOB SPHARK_BENCH_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bench/*.cpp)

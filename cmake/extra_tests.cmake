@@ -69,11 +69,12 @@ add_test(NAME paraview_open_output
                  ${PROJECT_BINARY_DIR}/paraview)
 set_tests_properties(paraview_open_output PROPERTIES FIXTURES_REQUIRED paraview LABELS "paraview" TIMEOUT 300)
 
-# The AVX2 pair-loop objects export no AVX2 copy of shared code (tests/build/isa_symbols.sh): a
+# The AVX2 and AVX-512 objects (pair loops, state-vector operations) export no AVX copy of shared code (tests/build/isa_symbols.sh): a
 # CPU without AVX2 must be able to run the baseline Rhs whatever copies the linker kept.
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
   add_test(NAME build_isa_symbols
-           COMMAND ${PROJECT_SOURCE_DIR}/tests/build/isa_symbols.sh ${PROJECT_BINARY_DIR}/CMakeFiles/sphark.dir/src/hydro)
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/build/isa_symbols.sh ${PROJECT_BINARY_DIR}/CMakeFiles/sphark.dir/src/hydro
+                   ${PROJECT_BINARY_DIR}/CMakeFiles/sphark.dir/src/integrate)
   set_tests_properties(build_isa_symbols PROPERTIES LABELS "build" TIMEOUT 60)
   # Every compiled pair loop vectorises its neighbour loop (tests/build/vectorised.sh).
   add_test(NAME build_pair_loops_vectorised

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "sphark/config.hpp"
+#include "sphark/hydro/system.hpp"
 #include "sphark/integrate/vectors.hpp"
 #include "sphark/simulation.hpp"
 #include "support.hpp"
@@ -234,6 +235,94 @@ BOOST_AUTO_TEST_CASE(integrators_are_bitwise_the_same_on_one_and_two_threads) {
     BOOST_TEST(states[0].size() * sizeof(double) > 32768u * 8u);
     BOOST_TEST(std::memcmp(states[0].data(), states[1].data(), states[0].size() * sizeof(double)) == 0,
                s.back() << ": 1 and 2 threads differ");
+  }
+}
+
+// Deferred operations (src/integrate/state_vector.cpp): the element-wise operations of a vector
+// and its clones are queued and run chunk by chunk when a value is read. A CVODE-like sequence
+// on clones — the predictor's nested linear sums, scaling, constants, linear combinations,
+// ScaleAddMulti, more operations than the queue holds, a norm in between, an operation with a
+// vector of another family, a vector destroyed while queued operations still read and write it,
+// a new data pointer — gives bitwise the serial vector's values, on 1 and 2 threads, for a
+// length below a chunk and one above the parallel threshold that is no multiple of a chunk, and
+// with every build of the operations (baseline, AVX2, AVX-512: SPHARK_KERNEL chooses, as for the
+// pair loops; a build this CPU lacks is skipped and named).
+BOOST_AUTO_TEST_CASE(deferred_operations_and_every_build_equal_the_serial_vector) {
+  const std::string best = hydro::pair_loop_isa();
+  std::vector<const char*> builds = {"baseline"};
+  if (best != "baseline") builds.push_back("avx2");
+  else BOOST_TEST_MESSAGE("no AVX2 on this CPU: its build is not tested");
+  if (best == "avx512") builds.push_back("avx512");
+  else BOOST_TEST_MESSAGE("no AVX-512 on this CPU: its build is not tested");
+  // The sequence on one kind of vector: `family` makes a vector of the first's family (a clone),
+  // `other` one of another family; returns the values of the surviving vectors and the norms.
+  auto sequence = [](N_Vector first, const std::function<N_Vector()>& other, std::vector<double>& norms) {
+    const std::size_t n = std::size_t(N_VGetLength(first));
+    std::vector<N_Vector> z = {first};
+    for (int k = 1; k < 7; ++k) z.push_back(N_VClone(first));
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (N_Vector v : z)
+      for (std::size_t i = 0; i < n; ++i) N_VGetArrayPointer(v)[i] = u(rng);
+    for (int step = 0; step < 3; ++step) {
+      for (int k = 1; k <= 4; ++k)  // cvPredict at q = 4: 10 linear sums in place
+        for (int j = 4; j >= k; --j) N_VLinearSum(1.0, z[j - 1], 1.0, z[j], z[j - 1]);
+      N_VConst(0.0, z[5]);
+      N_VLinearSum(0.25, z[1], -1.0, z[0], z[5]);
+      N_VScale(0.5, z[5], z[5]);
+      N_VScale(1.0, z[5], z[6]);
+      double l[5] = {1.0, 0.5, 0.25, 0.125, 0.0625};
+      N_VScaleAddMulti(5, l, z[6], z.data(), z.data());
+      double c[3] = {0.3, -0.7, 1.1};
+      N_Vector X[3] = {z[0], z[2], z[3]};
+      N_VLinearCombination(3, c, X, z[4]);
+      N_VProd(z[1], z[2], z[6]);
+      N_VAbs(z[6], z[6]);
+      N_VAddConst(z[6], 1.0, z[6]);
+      N_VInv(z[6], z[6]);
+      for (int k = 0; k < 60; ++k) N_VLinearSum(1.0, z[6], 1e-3, z[1], z[6]);  // more than the queue holds
+      norms.push_back(N_VWrmsNorm(z[1], z[6]));
+      N_Vector o = other();  // another family: its operation runs at once, after the queue
+      N_VScale(2.0, z[3], o);
+      N_VLinearSum(1.0, o, -1.0, z[4], z[4]);
+      N_VDestroy(o);
+    }
+    N_VLinearSum(1.0, z[5], 1.0, z[2], z[1]);
+    N_VScale(3.0, z[5], z[0]);
+    N_VDestroy(z[5]);  // queued operations read it: they run first
+    z.erase(z.begin() + 5);
+    std::vector<double> own(n), values;
+    N_VScale(-1.0, z[0], z[2]);
+    N_VSetArrayPointer(own.data(), z[3]);  // queued ones write the old array: they run first
+    N_VConst(4.0, z[3]);
+    for (N_Vector v : z) values.insert(values.end(), N_VGetArrayPointer(v), N_VGetArrayPointer(v) + n);
+    N_VSetArrayPointer(nullptr, z[3]);
+    for (std::size_t k = 1; k < z.size(); ++k) N_VDestroy(z[k]);
+    return values;
+  };
+  for (std::size_t n : {std::size_t{1000}, std::size_t{100003}}) {
+    SUNContext ctx = nullptr;
+    BOOST_REQUIRE(SUNContext_Create(nullptr, &ctx) == 0);
+    std::vector<double> serial_norms;
+    N_Vector s0 = N_VNew_Serial(sunindextype(n), ctx);
+    const auto serial = sequence(s0, [&] { return N_VNew_Serial(sunindextype(n), ctx); }, serial_norms);
+    N_VDestroy(s0);
+    for (const char* build : builds)
+      for (int threads : {1, 2}) {
+        setenv("SPHARK_KERNEL", build, 1);
+        std::vector<double> norms;
+        N_Vector m0 = new_state_vector(ctx, n, threads, nullptr);
+        const auto mine = sequence(m0, [&] { return new_state_vector(ctx, n, threads, nullptr); }, norms);
+        N_VDestroy(m0);
+        unsetenv("SPHARK_KERNEL");
+        BOOST_TEST(mine.size() == serial.size());
+        BOOST_TEST(std::memcmp(mine.data(), serial.data(), sizeof(double) * serial.size()) == 0,
+                   build << ", " << threads << " threads, n = " << n << ": values differ from the serial vector's");
+        // A norm sums in blocks (see the reductions' test): within round-off of the serial one.
+        for (std::size_t k = 0; k < norms.size(); ++k)
+          BOOST_TEST(std::abs(norms[k] - serial_norms[k]) <= 1e-13 * serial_norms[k], build << ": norm " << k);
+      }
+    SUNContext_Free(&ctx);
   }
 }
 

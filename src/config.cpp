@@ -1007,6 +1007,8 @@ void read_regions(const Reader& r, const Scope& root, Scene& scene) {
     r.vector(s, "max", dim, region.max);
     read_field(r, s, "density", region.state.density, region.expressions.density);
     read_field(r, s, "pressure", region.state.pressure, region.expressions.pressure);
+    for (auto [key, source] : {std::pair{"density", &region.density_source}, {"pressure", &region.pressure_source}})
+      if (const toml::node* f = s.get(key)) *source = r.msg().where(f) + ": " + s.path(key) + " = " + show(*f);
     read_velocity(r, s, dim, region);
     r.number(s, "velocity_radial", region.velocity_radial);
     if (r.vector(s, "centre", dim, region.expressions.centre) && !region.expressions.any())
@@ -1209,6 +1211,7 @@ void read_particles(const Reader& r, const Scope& root, Scene& scene) {
   r.integer(s, "count", count);
   scene.particle_count = static_cast<std::size_t>(count);
   r.boolean(s, "smooth_interfaces", scene.smooth_interfaces);
+  scene.smooth_interfaces_given = s.get("smooth_interfaces") != nullptr;
 }
 
 // [blast] (scene.hpp Blast): only with a table present; the centre must lie in the domain.

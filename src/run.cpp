@@ -527,6 +527,7 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
          << ", D = " << scene.dimension << ", spacing " << summary.spacing << ", h " << system.h() << ", "
          << sim.integrator().description() << ", to t = " << scene.end_time() << " -> " << summary.output
          << (opt.communicator.is_mpi() ? ", MPI: 1 rank (the state an MPIPlusX vector)" : "") << "\n";
+  if (log && !sim.start_warning().empty()) *log << "sphark: warning: " << sim.start_warning() << "\n";
   if (log && !opt.restart.empty())
     *log << "sphark: restart from " << opt.restart << " snapshot " << restart_index << ": t = " << start_time
          << ", step " << step0 << "\n";

@@ -525,7 +525,66 @@ SetupPlan plan_regions(const Scene& scene) {
   return plan;
 }
 
+// check_consistent_start: regions a and b touch on every axis (a shared face, edge or corner),
+// or are joined across the seam of a periodic or re-entry axis.
+bool in_contact(const Scene& s, const Region& a, const Region& b) {
+  for (int d = 0; d < s.dimension; ++d) {
+    const double tol = 1e-9 * (s.domain_max[d] - s.domain_min[d]);
+    const bool touch = std::min(a.max[d], b.max[d]) - std::max(a.min[d], b.min[d]) >= -tol;
+    auto ends = [&](const Region& lo, const Region& hi) {
+      return std::abs(lo.min[d] - s.domain_min[d]) <= tol && std::abs(hi.max[d] - s.domain_max[d]) <= tol;
+    };
+    const bool seam = boundary_info(s.boundary[d][0]).wraps && (ends(a, b) || ends(b, a));
+    if (!touch && !seam) return false;
+  }
+  return true;
+}
+
+// "regions.1 (right).density = 0.125" of a Region made in code; the reader's "FILE:LINE: ..." else.
+std::string field_source(const Scene& s, std::size_t r, const std::string& source, const char* key, double v) {
+  return !source.empty() ? source : region_key(s, r) + "." + key + " = " + num(v);
+}
+
 }  // namespace
+
+std::string check_consistent_start(const Scene& scene) {
+  const bool check_density = !scene.scheme.adaptive_h;
+  const bool check_pressure = check_density && !(scene.scheme.conductivity > 0.0);
+  if (!check_density || scene.disk || scene.initial || (scene.smooth_interfaces_given && scene.smooth_interfaces))
+    return "";
+  auto ratio = [](double x, double y) { return x == y ? 1.0 : std::max(x, y) / std::min(x, y); };
+  for (std::size_t b = 1; b < scene.regions.size(); ++b)
+    for (std::size_t a = 0; a < b; ++a) {
+      const Region &ra = scene.regions[a], &rb = scene.regions[b];
+      if (!in_contact(scene, ra, rb)) continue;
+      const bool constant_density = !ra.expressions.density && !rb.expressions.density;
+      const bool constant_pressure = !ra.expressions.pressure && !rb.expressions.pressure;
+      const double rd = constant_density ? ratio(ra.state.density, rb.state.density) : 1.0;
+      const double rp = check_pressure && constant_pressure ? ratio(ra.state.pressure, rb.state.pressure) : 1.0;
+      const bool density_step = !(rd <= raw_step_density_ratio), pressure_step = !(rp <= raw_step_pressure_ratio);
+      if (!density_step && !pressure_step) continue;
+      std::string what = density_step
+          ? field_source(scene, b, rb.density_source, "density", rb.state.density) + ": a raw step against " +
+                region_key(scene, a) + "'s density " + num(ra.state.density) + " (ratio " + num(rd) + ", above " +
+                num(raw_step_density_ratio) + ")"
+          : field_source(scene, b, rb.pressure_source, "pressure", rb.state.pressure) + ": a raw step against " +
+                region_key(scene, a) + "'s pressure " + num(ra.state.pressure) + " (ratio " + num(rp) + ", above " +
+                num(raw_step_pressure_ratio) + ")";
+      if (density_step && pressure_step)
+        what += " and pressure " + num(ra.state.pressure) + " : " + num(rb.state.pressure) + " (ratio " + num(rp) +
+                ", above " + num(raw_step_pressure_ratio) + ")";
+      what += std::string(": with a constant h and the density by the continuity equation (7), never re-summed "
+                          "(sph.scheme = \"paper\"), such a step is inconsistent with the particles at the "
+                          "interface, and measured, the run stops within its first steps (a particle there "
+                          "reaches density or internal energy < 0; docs/cases.md \"Set-up\")");
+      if (scene.smooth_interfaces_given)
+        return what + "; runs the raw step as particles.smooth_interfaces = false asks";
+      throw CaseError(what + "; set particles.smooth_interfaces = true (the step as the kernel resolves it) or "
+                             "sph.scheme = \"modern\" (summation density), or particles.smooth_interfaces = false "
+                             "to run the raw step anyway");
+    }
+  return "";
+}
 
 std::string setup_message_number(double v) {
   char buf[32];

@@ -60,7 +60,8 @@ std::string describe_failure(const IntegrationError& e, long step_offset) {
 Simulation::Simulation(const Scene& scene, int threads, std::optional<StartPoint> start, parallel::Communicator comm)
     : scene_(scene) {
   parallel::require_one_rank(comm);
-  ic_ = make_initial_conditions(scene_);
+  ic_ = make_initial_conditions(scene_);  // the set-up's own refusals first (plan_setup)
+  start_warning_ = check_consistent_start(scene_);
   try {
     system_ = make_scene_system(scene_, ic_);
   } catch (const std::invalid_argument& e) {

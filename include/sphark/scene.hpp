@@ -49,6 +49,10 @@ struct Region {
   double velocity_radial = 0.0;
   // Fields given as expressions (user_initial.hpp); `state` then holds their mean over the box.
   RegionExpressions expressions;
+  // Where the case gives the density and the pressure, as the reader's messages write it
+  // ("FILE:LINE: regions.1.density = 0.125"; empty for a Region made in code): the start check
+  // (setup.hpp, check_consistent_start) names the key it refuses.
+  std::string density_source, pressure_source;
 };
 
 // [blast]: energy deposited at a point (Sedov–Taylor): `energy` (total, not per mass) is added
@@ -168,6 +172,7 @@ struct Scene {
   double h_factor = 1.3;           // h = h_factor × lattice spacing
   // Replace the step of ρ and p between regions by its SPH interpolant (setup.hpp).
   bool smooth_interfaces = false;
+  bool smooth_interfaces_given = false;  // the case (or an override) sets the key, true or false
   std::optional<Blast> blast;  // [blast], applied after the lattice and smooth_interfaces
   Perturbation perturbation;   // [perturbation] (none: velocity 0)
 

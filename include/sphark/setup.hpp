@@ -84,6 +84,38 @@ inline constexpr double max_neighbours = 1e5;
 
 InitialConditions make_initial_conditions(const Scene& scene);
 
+// A consistent start (issue 14): the paper scheme (sph.scheme = "paper": constant h, the density
+// by the continuity equation (7), never re-summed) keeps a raw step between regions inconsistent
+// with the particles: the kernel sums across the interface with the other region's spacing and
+// p/ρ². Measured (tools/start_study.py, docs/cases.md "Set-up"), a raw step stops the run within
+// its first steps once regions in contact differ beyond a few-fold in density or ~10^3 in
+// pressure (Toro 1: the thin side's first particle reaches ρ < 0 at step 7; Toro 3 and 4: the
+// cold side's first particle gets the hot side's p/ρ² in its energy equation (8), E < 0 at
+// step 1), at every N and integrator, the sooner the larger h_factor. So a paper-scheme case
+// whose regions in contact (a shared face, edge or corner, or across a periodic seam) differ by
+// more than raw_step_density_ratio in density or raw_step_pressure_ratio in pressure is refused
+// (CaseError naming the region's key and what to set: particles.smooth_interfaces = true or
+// sph.scheme = "modern"), unless the case sets particles.smooth_interfaces itself: true resolves
+// the step; an explicit false runs the raw step as asked, and the returned text is a warning
+// for the log (empty otherwise). Fields given as expressions are not region steps and are not
+// compared; [disk] and initial.file have no region steps. Which scheme parts are checked, as
+// measured on toro_1, 3, 4: the density bound whenever h is constant (sph.conductivity alone
+// still stops Toro 1 at step 7), the pressure bound only without conductivity too (alone, at
+// α_u = 1, it runs Toro 3 and 4); an adaptive h (summation density; the modern scheme) runs
+// all three and is never refused. Cheap: no particle is needed.
+std::string check_consistent_start(const Scene& scene);
+
+// The bounds of check_consistent_start: max/min of the two regions' value. Measured in 1D
+// (N = 1000, 4000) and the 2D strip of shock_tube_2d, rk2 and CVODE, h_factor 1.0-4.0: the
+// smallest failing density ratio is 1.2 (pressure 30-fold lower on the denser side, h_factor 3;
+// 1.25 at the default 1.3 with 100-fold), the smallest failing pressure ratio 100 (equal
+// densities, h_factor 3 and 4; 2000 at the default 1.3). Every point within both bounds ran, in
+// either orientation; the cases' raw steps are 1.0011 (toro_5) and 10 (the paper's tube).
+// Margins: 1.09 in density, 3.3 in pressure at the worst h_factor measured (4; 67 at 1.3).
+inline constexpr double raw_step_density_ratio = 1.1;
+inline constexpr double raw_step_pressure_ratio = 30.0;
+
+
 // The SPH system of the scene with the particles of its boundaries (walls, inflow zone, outflow
 // buffer; src/boundary/): ic.state and ic.constants are replaced by the system's (the gas, the
 // boundary particles the state carries after it, the Morris walls' ρ and E in the wall block).

@@ -68,7 +68,8 @@ std::string describe_failure(const IntegrationError& e, long step_offset);
 
 class Simulation {
  public:
-  // The scene's set-up (CaseError for a scene that cannot be set up), on `threads` Rhs threads
+  // The scene's set-up (CaseError for a scene that cannot be set up, or whose raw region step the
+  // scheme cannot start from: setup.hpp, check_consistent_start), on `threads` Rhs threads
   // (0: OpenMP's default); from `start` instead of t = 0 when given; the state an MPI vector over
   // `comm` when that is an MPI communicator (integrate/vectors.hpp; one rank only until domain
   // decomposition lands, issue 13).
@@ -80,6 +81,8 @@ class Simulation {
 
   const Scene& scene() const { return scene_; }
   const InitialConditions& initial_conditions() const { return ic_; }
+  // The warning of check_consistent_start for a raw step run as the case asks (empty: none).
+  const std::string& start_warning() const { return start_warning_; }
   SphSystem& system() { return *system_; }
   const SphSystem& system() const { return *system_; }
   const Integrator& integrator() const { return *integrator_; }
@@ -108,6 +111,7 @@ class Simulation {
  private:
   Scene scene_;
   InitialConditions ic_;
+  std::string start_warning_;
   std::unique_ptr<SphSystem> system_;
   std::shared_ptr<StateVectors> vectors_;
   std::unique_ptr<Integrator> integrator_;

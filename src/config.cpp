@@ -1007,7 +1007,8 @@ void read_regions(const Reader& r, const Scope& root, Scene& scene) {
     r.vector(s, "max", dim, region.max);
     read_field(r, s, "density", region.state.density, region.expressions.density);
     read_field(r, s, "pressure", region.state.pressure, region.expressions.pressure);
-    for (auto [key, source] : {std::pair{"density", &region.density_source}, {"pressure", &region.pressure_source}})
+    // Where density and pressure are given, for the start check's message (setup.hpp).
+    for (auto [key, source] : {std::pair{"density", &region.density_source}, std::pair{"pressure", &region.pressure_source}})
       if (const toml::node* f = s.get(key)) *source = r.msg().where(f) + ": " + s.path(key) + " = " + show(*f);
     read_velocity(r, s, dim, region);
     r.number(s, "velocity_radial", region.velocity_radial);

@@ -573,10 +573,10 @@ std::string check_consistent_start(const Scene& scene) {
       if (density_step && pressure_step)
         what += " and pressure " + num(ra.state.pressure) + " : " + num(rb.state.pressure) + " (ratio " + num(rp) +
                 ", above " + num(raw_step_pressure_ratio) + ")";
-      what += std::string(": with a constant h and the density by the continuity equation (7), never re-summed "
-                          "(sph.scheme = \"paper\"), such a step is inconsistent with the particles at the "
-                          "interface, and measured, the run stops within its first steps (a particle there "
-                          "reaches density or internal energy < 0; docs/cases.md \"Set-up\")");
+      what += std::string(": with the paper scheme's constant h and the density by the continuity equation (7), "
+                          "never re-summed, such a step is inconsistent with the particles at the interface, and "
+                          "measured, the run stops within its first steps (a particle there reaches density or "
+                          "internal energy < 0; docs/cases.md \"A raw step between regions\")");
       if (scene.smooth_interfaces_given)
         return what + "; runs the raw step as particles.smooth_interfaces = false asks";
       throw CaseError(what + "; set particles.smooth_interfaces = true (the step as the kernel resolves it) or "

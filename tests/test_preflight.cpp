@@ -9,6 +9,7 @@
 
 #include "sphark/config.hpp"
 #include "sphark/setup.hpp"
+#include "sphark/simulation.hpp"
 #include "support.hpp"
 
 using namespace sphark;
@@ -31,8 +32,8 @@ std::string refusal(const std::string& file, const std::vector<std::string>& set
   return "";
 }
 
-void check_refused(const std::string& file, const std::vector<std::string>& sets, const std::vector<std::string>& needles) {
-  const std::string message = refusal(file, sets);
+// A refusal's message: one line holding every needle.
+void check_message(const std::string& message, const std::vector<std::string>& needles) {
   BOOST_TEST_INFO("message: " << message);
   BOOST_TEST_REQUIRE(!message.empty(), "no CaseError");
   BOOST_TEST(message.find('\n') == std::string::npos, "one line");
@@ -40,6 +41,35 @@ void check_refused(const std::string& file, const std::vector<std::string>& sets
     BOOST_TEST_INFO("message: " << message);
     BOOST_TEST(message.find(n) != std::string::npos, "'" << n << "' missing");
   }
+}
+
+void check_refused(const std::string& file, const std::vector<std::string>& sets, const std::vector<std::string>& needles) {
+  check_message(refusal(file, sets), needles);
+}
+
+std::string toro(int k) { return testing::source_path("cases/toro_" + std::to_string(k) + ".toml"); }
+
+// The message of the CaseError check_consistent_start throws for the case with `sets` ("" if
+// it throws none; "warning: " and its text if it returns one).
+std::string start_refusal(const std::string& file, const std::vector<std::string>& sets) {
+  try {
+    const std::string warning = check_consistent_start(load_scene(file, sets));
+    return warning.empty() ? "" : "warning: " + warning;
+  } catch (const CaseError& e) {
+    return e.what();
+  }
+}
+
+// Refused (not a warning), naming what to set and the needles.
+void check_start_refused(const std::string& file, const std::vector<std::string>& sets,
+                         const std::vector<std::string>& needles) {
+  const std::string message = start_refusal(file, sets);
+  BOOST_TEST_INFO("message: " << message);
+  BOOST_TEST_REQUIRE(message.rfind("warning: ", 0) != 0, "a warning, not a refusal");
+  std::vector<std::string> all = {"particles.smooth_interfaces = true", "sph.scheme = \"modern\"",
+                                  "particles.smooth_interfaces = false"};
+  all.insert(all.end(), needles.begin(), needles.end());
+  check_message(message, all);
 }
 
 }  // namespace
@@ -195,6 +225,71 @@ BOOST_AUTO_TEST_CASE(every_case_accepted) {
       BOOST_CHECK_NO_THROW(plan_setup(load_scene(testing::source_path(std::string("cases/") + name + ".toml"))));
     }
   }
+}
+
+// A consistent start (issue 14; setup.hpp check_consistent_start): the paper scheme refuses a
+// raw step between regions in contact beyond 1.1 in density or 30 in pressure, naming the key
+// (file:line) and what to set; Toro 1, 3 and 4 stopped at step 7, 1 and 1 without it.
+BOOST_AUTO_TEST_CASE(raw_steps_refused_up_front) {
+  check_start_refused(toro(1), {}, {"toro_1.toml:44: regions.1.density = 0.125:", "regions.0 (left)'s density 1",
+                                    "ratio 8, above 1.1"});
+  // Both steps beyond their bounds: both figures.
+  check_start_refused(toro(1), {"regions.1.pressure=0.01"}, {"ratio 8, above 1.1) and pressure 1 : 0.01 (ratio 100, above 30)"});
+  check_start_refused(toro(3), {}, {"toro_3.toml:46: regions.1.pressure = 0.01:", "ratio 1e+05, above 30"});
+  check_start_refused(toro(4), {}, {"toro_4.toml:46: regions.1.pressure = 100.0:", "ratio 1e+04, above 30"});
+  // An override is named as one; the 2D strip and the 3D bar alike.
+  check_start_refused(tube_1d, {"regions.1.density=0.125"}, {"shock_tube_1d.toml (override): regions.1.density = 0.125:"});
+  check_start_refused(tube_2d, {"regions.1.density=0.125"}, {"regions.1.density = 0.125:", "ratio 8"});
+  check_start_refused(testing::source_path("cases/shock_tube_3d.toml"), {"regions.1.pressure=0.001"}, {"ratio 1000, above 30"});
+  // The bounds themselves: 1.1 and 30 pass, just beyond them is refused.
+  BOOST_TEST(start_refusal(tube_1d, {"regions.1.density=1.1"}).empty());
+  check_start_refused(tube_1d, {"regions.1.density=1.11"}, {"ratio 1.11, above 1.1"});
+  BOOST_TEST(start_refusal(tube_1d, {"regions.0.pressure=30.0", "regions.1.pressure=1.0"}).empty());
+  check_start_refused(tube_1d, {"regions.0.pressure=31.0", "regions.1.pressure=1.0"}, {"regions.1.pressure = 1.0:", "ratio 31"});
+  // The refusal comes with the set-up (Simulation, so `sphark run` and the C API), after its
+  // own checks: a region without particles is still refused as that.
+  BOOST_CHECK_THROW(Simulation(load_scene(toro(1))), CaseError);
+  BOOST_TEST(refusal(tube_1d, {"regions.1.density=1e-6"}).find("no particle") != std::string::npos);
+}
+
+// What is not refused: the cases' raw steps (the paper's tube 1 : 0.1 in pressure, toro_5's
+// near-equal densities 5.99924 : 5.99242, toro_2's velocity step), every case of cases/, an
+// explicit particles.smooth_interfaces (true resolves the step, false runs it raw with a
+// warning), the modern scheme, regions not in contact, fields given as expressions.
+BOOST_AUTO_TEST_CASE(consistent_starts_accepted) {
+  for (const char* name : {"channel_1d", "channel_2d", "channel_subsonic_1d", "channel_subsonic_2d", "free_boundary_2d",
+                           "galactic_disk_2d", "gresho_2d", "noh_2d", "reentry_1d", "reentry_2d", "sedov_2d", "sedov_3d",
+                           "shock_tube_1d", "shock_tube_2d", "shock_tube_3d", "sod_1d", "sound_wave_1d", "strong_shock_1d",
+                           "toro_2", "toro_5", "wall_monaghan_1d", "wall_monaghan_2d", "wall_morris_1d", "wall_morris_2d"}) {
+    BOOST_TEST_CONTEXT(name) {
+      BOOST_TEST(start_refusal(testing::source_path(std::string("cases/") + name + ".toml"), {}).empty());
+    }
+  }
+  for (int k : {1, 3, 4}) {
+    BOOST_TEST_CONTEXT("toro_" << k) {
+      BOOST_TEST(start_refusal(toro(k), {"particles.smooth_interfaces=true"}).empty());
+      BOOST_TEST(start_refusal(toro(k), {"sph.scheme=\"modern\""}).empty());
+      BOOST_TEST(start_refusal(toro(k), {"sph.smoothing_length=\"adaptive\""}).empty());
+      const std::string warning = start_refusal(toro(k), {"particles.smooth_interfaces=false"});
+      BOOST_TEST(warning.rfind("warning: ", 0) == 0);
+      BOOST_TEST(warning.find("as particles.smooth_interfaces = false asks") != std::string::npos);
+    }
+  }
+  // Conductivity alone resolves the pressure steps (Toro 3 and 4 run), not the density step.
+  BOOST_TEST(start_refusal(toro(3), {"sph.conductivity=1.0"}).empty());
+  check_start_refused(toro(1), {"sph.conductivity=1.0"}, {"regions.1.density = 0.125:"});
+  // An explicit false runs: the Simulation is made and keeps the warning for the log.
+  const Simulation raw(load_scene(toro(1), {"particles.smooth_interfaces=false", "particles.count=400"}));
+  BOOST_TEST(raw.start_warning().find("regions.1.density = 0.125") != std::string::npos);
+  BOOST_TEST(Simulation(load_scene(tube_1d, {"particles.count=200"})).start_warning().empty());
+  // Regions apart (free surfaces, no step), unless a periodic seam joins them.
+  const std::vector<std::string> apart = {"regions.0.max=[-0.1]", "regions.1.min=[0.1]", "regions.1.density=0.125"};
+  BOOST_TEST(start_refusal(tube_1d, apart).empty());
+  std::vector<std::string> seam = apart;
+  seam.push_back("boundary.x=\"periodic\"");
+  check_start_refused(tube_1d, seam, {"regions.1.density = 0.125:"});
+  // A density given as an expression is not a region step (its mean is not what meets the other).
+  BOOST_TEST(start_refusal(tube_1d, {"regions.1.density=\"0.125 + 0 * x\""}).empty());
 }
 
 BOOST_AUTO_TEST_SUITE_END()

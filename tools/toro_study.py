@@ -234,8 +234,11 @@ def print_table(rows, header=True):
         "(n near)"))
     for r in rows:
         if not r["finished"]:
-            # A run that started names its step; a case refused before the run has only its message.
+            # A run that started names its step; a case sphark refuses before the run (exit 2: the
+            # paper scheme's raw Toro 1, 3 and 4, docs/cases.md "Checked before the run") has only
+            # its message.
             where = "exit %d at step %d: %s" % (r["exit"], r["fail_step"], r["reason"]) if "fail_step" in r else \
+                    "refused up front (exit 2): %s" % r["message"] if r["exit"] == 2 else \
                     "exit %d: %s" % (r["exit"], r["message"])
             print("%-6s %6s %6s %-8s %s" % (r["test"], r["N"], r["count"], "no", where))
             continue

@@ -64,8 +64,8 @@ def last_snapshot(path):
         return int(f.attrs["dimension"]), float(g.attrs["time"]), {k: g[k][()] for k in g if isinstance(g[k], h5py.Dataset)}  # not the "boundary" group
 
 
-# Toro's Tests 1, 3 and 4 start from their raw steps, which the paper's scheme cannot run (it
-# stops within 7 steps: issue 14, measured by tools/toro_study.py, tests/cli/cli_toro_tests.py).
+# Toro's Tests 1, 3 and 4 start from their raw steps, which the paper's scheme refuses up front
+# (raw, it stops within 7 steps: issue 14, docs/cases.md "A raw step between regions").
 # Here they run with the step smoothed, so that the rest of each case is checked.
 RAW_STEP_SMOOTHED = {name: ["particles.smooth_interfaces=true"] for name in ("toro_1", "toro_3", "toro_4")}
 

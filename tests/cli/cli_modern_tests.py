@@ -12,13 +12,17 @@ TEST_NAME:
   the message names the scheme), and a snapshot whose alpha is NaN is refused (exit 2, names alpha
   and the particle);
 - raw_step: Toro's Test 1 from its raw initial step at N = 400 runs to its end time with the
-  modern scheme (the paper scheme stops at step 7 with a negative density: the tube's consistent
-  start and the conductivity are what changed), with rk2, ARKODE and CVODE;
+  modern scheme (its consistent start: summation density at an adaptive h), with rk2, ARKODE
+  and CVODE; the paper scheme refuses `sphark run cases/toro_1.toml` up front (exit 2, one line
+  naming toro_1.toml:44's density and what to set, no output file), and with an explicit
+  particles.smooth_interfaces = false runs it raw: one warning line, then the measured stop at
+  step 7 (particle 2385's density < 0);
 - unsupported: the modern scheme with walls is refused before set-up (exit 2, the message names
   the key, the boundary and the way out).
 Each works in a fresh temporary directory and fails with a message (exit 1).
 """
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -100,8 +104,28 @@ def test_raw_step(tmp):
         f, s = last(os.path.join(tmp, "t1_%s.h5" % method))
         if abs(s.attrs["time"] - 0.25) > 1e-12:
             fail("%s: the last snapshot is at t = %r, not 0.25" % (method, s.attrs["time"]))
-    run([toro1, "--set", "particles.count=680", "-o", "paper.h5", "-q", "-f"], 1, tmp)
-    print("raw step: the modern scheme runs Toro 1 to t = 0.25 (rk2, ARKODE, CVODE); the paper scheme stops")
+    # The paper scheme refuses the raw step up front (setup.hpp check_consistent_start): exit 2,
+    # the key and what to set, nothing written; `sphark run cases/toro_1.toml` as it stands.
+    p = run([toro1, "-o", "paper.h5"], 2, tmp)
+    for word in ("toro_1.toml:44: regions.1.density = 0.125", "ratio 8", "particles.smooth_interfaces = true",
+                 'sph.scheme = "modern"'):
+        if word not in p.stderr:
+            fail("paper scheme, raw step: the message lacks %r: %s" % (word, p.stderr))
+    if len(p.stderr.strip().splitlines()) != 1:
+        fail("paper scheme, raw step: expected one line: %r" % p.stderr)
+    for f in ("paper.h5", "paper.xmf"):
+        if os.path.exists(os.path.join(tmp, f)):
+            fail("the refused raw step left %s" % f)
+    # An explicit particles.smooth_interfaces = false runs it as asked: one warning line, then the
+    # measured failure (the thin side's first particle, id 2385 at N = 2720, at step 7).
+    p = run([toro1, "--set", "particles.smooth_interfaces=false", "-o", "raw.h5"], 1, tmp)
+    warnings = [l for l in p.stderr.splitlines() if l.startswith("sphark: warning: ")]
+    if len(warnings) != 1 or "regions.1.density = 0.125" not in warnings[0]:
+        fail("explicit smooth_interfaces = false: expected one warning line naming the step: %r" % p.stderr)
+    if not re.search(r"step 7: non-physical state \(particle id 2385: density", p.stderr):
+        fail("explicit smooth_interfaces = false: not the measured failure at step 7: %s" % p.stderr)
+    print("raw step: the modern scheme runs Toro 1 to t = 0.25 (rk2, ARKODE, CVODE); the paper scheme refuses it "
+          "(exit 2, nothing written); smooth_interfaces = false runs it raw and stops at step 7 as measured")
 
 
 def test_unsupported(tmp):

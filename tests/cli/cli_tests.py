@@ -131,6 +131,15 @@ def test_bad_inputs(tmp):
          ["integrator.max_steps = 10:", "raise integrator.max_steps"]),
         ("disk max_steps below the estimate", ("CASE", "galactic_disk_2d.toml"), ["integrator.max_steps=10"],
          ["integrator.max_steps = 10:"]),
+        # A raw region step the paper scheme cannot start from (setup.hpp check_consistent_start).
+        ("Toro 1 raw step", ("CASE", "toro_1.toml"), [],
+         ["bad.toml:44: regions.1.density = 0.125:", "ratio 8", "particles.smooth_interfaces = true",
+          'sph.scheme = "modern"']),
+        ("Toro 3 raw step", ("CASE", "toro_3.toml"), [],
+         ["bad.toml:46: regions.1.pressure = 0.01:", "ratio 1e+05", "particles.smooth_interfaces = true"]),
+        ("Toro 4 raw step", ("CASE", "toro_4.toml"), [], ["bad.toml:46: regions.1.pressure = 100.0:", "ratio 1e+04"]),
+        ("2D raw density step", ("CASE", "shock_tube_2d.toml"), ["regions.1.density=0.125"],
+         ["bad.toml (override): regions.1.density = 0.125:", "ratio 8", "particles.smooth_interfaces = true"]),
     ]
     out = os.path.join(tmp, "out.h5")
     messages = []

@@ -11,9 +11,11 @@ TEST_NAME:
 - overtaking: the detector on that output, altered: two neighbours' positions swapped at the end
   (exactly one pair reversed), a block of particles shuffled (flagged), and every dataset of the
   last snapshot permuted alike (nothing flagged: the check goes by id, not by array order);
-- failures: a run sphark refuses (exit 2, integrator.max_steps) and Toro 1 from its raw step are
-  reported with sphark's own exit status, step and message; the paper's tube (--paper-tube) uses
-  `sphark compare`'s default window [-0.5, 0.5].
+- failures: runs sphark refuses (exit 2: integrator.max_steps, and Toro 1 from its raw step with
+  the paper scheme) are reported "refused up front (exit 2)" with sphark's message, and Toro 1
+  with particles.smooth_interfaces = false (run raw as asked) with sphark's own exit status (1),
+  step and message; the paper's tube (--paper-tube) uses `sphark compare`'s default window
+  [-0.5, 0.5].
 Each works in a fresh temporary directory and fails with a message (exit 1). Needs Debian's
 /usr/bin/python3 with h5py and numpy.
 """
@@ -146,21 +148,36 @@ def test_overtaking(tmp):
 
 def test_failures(tmp):
     # Refused before the run: the tool gives sphark's status and its message.
-    _, rows = study(tmp, "--tests", "2", "--counts", "400", "--set", "integrator.max_steps=5")
+    stdout0, rows = study(tmp, "--tests", "2", "--counts", "400", "--set", "integrator.max_steps=5")
     r = one_row(rows, "max_steps=5")
     if r["finished"] != "False" or r["exit"] != "2" or "integrator.max_steps" not in r["message"]:
         fail("Test 2 with integrator.max_steps = 5: finished %s, exit %s, message %r; sphark refuses it with exit 2"
              % (r["finished"], r["exit"], r["message"]))
-    # Toro 1 from its raw step, run by the tool and by hand: the same outcome.
+    if "refused up front (exit 2)" not in stdout0:
+        fail("Test 2 with integrator.max_steps = 5: the table does not say 'refused up front (exit 2)': %s" % stdout0)
+    # Toro 1 from its raw step: the paper scheme refuses it up front (exit 2, what to set).
     stdout, rows = study(tmp, "--tests", "1", "--counts", "400")
     r = one_row(rows, "Test 1 at N = 400")
+    if r["exit"] != "2" or r["finished"] != "False" or r["fail_step"] or "particles.smooth_interfaces = true" not in r["message"]:
+        fail("Test 1 (raw, paper scheme): exit %s, step %r, message %r; expected the refusal up front (exit 2)"
+             % (r["exit"], r["fail_step"], r["message"]))
+    if "refused up front (exit 2)" not in stdout:
+        fail("Test 1: the table does not say 'refused up front (exit 2)': %s" % stdout)
+    # With particles.smooth_interfaces = false it runs raw and stops: run by the tool and by hand,
+    # the same outcome (status, step, reason).
+    stdout, rows = study(tmp, "--tests", "1", "--counts", "400", "--set", "particles.smooth_interfaces=false")
+    r = one_row(rows, "Test 1 at N = 400, smooth_interfaces = false")
     direct = subprocess.run([SPHARK, "run", os.path.join(SRC, "cases", "toro_1.toml"), "-q", "-f", "-o",
-                             os.path.join(tmp, "direct.h5"), "--set", "particles.count=%s" % r["count"]],
+                             os.path.join(tmp, "direct.h5"), "--set", "particles.count=%s" % r["count"],
+                             "--set", "particles.smooth_interfaces=false"],
                             capture_output=True, text=True, timeout=60)
     print(stdout, direct.stderr)
     if r["exit"] != str(direct.returncode) or r["finished"] != str(direct.returncode == 0):
         fail("Test 1: the tool says exit %s (finished %s), sphark run exits %d"
              % (r["exit"], r["finished"], direct.returncode))
+    if direct.returncode != 1:
+        fail("Test 1, smooth_interfaces = false: sphark run exits %d; measured, it stops mid-run (exit 1)"
+             % direct.returncode)
     if direct.returncode == 1:
         m = re.search(r"step (\d+): (.*)", direct.stderr)
         if not m or r["fail_step"] != m.group(1) or r["reason"] != m.group(2).strip():

@@ -293,10 +293,11 @@ BOOST_AUTO_TEST_CASE(deferred_operations_and_every_build_equal_the_serial_vector
     z.erase(z.begin() + 5);
     std::vector<double> own(n), values;
     N_VScale(-1.0, z[0], z[2]);
+    double* allocated = N_VGetArrayPointer(z[3]);
     N_VSetArrayPointer(own.data(), z[3]);  // queued ones write the old array: they run first
     N_VConst(4.0, z[3]);
     for (N_Vector v : z) values.insert(values.end(), N_VGetArrayPointer(v), N_VGetArrayPointer(v) + n);
-    N_VSetArrayPointer(nullptr, z[3]);
+    N_VSetArrayPointer(allocated, z[3]);  // the vector's own array again, which N_VDestroy frees
     for (std::size_t k = 1; k < z.size(); ++k) N_VDestroy(z[k]);
     return values;
   };

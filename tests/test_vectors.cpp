@@ -319,9 +319,11 @@ BOOST_AUTO_TEST_CASE(deferred_operations_and_every_build_equal_the_serial_vector
         BOOST_TEST(mine.size() == serial.size());
         BOOST_TEST(std::memcmp(mine.data(), serial.data(), sizeof(double) * serial.size()) == 0,
                    build << ", " << threads << " threads, n = " << n << ": values differ from the serial vector's");
-        // A norm sums in blocks (see the reductions' test): within round-off of the serial one.
+        // A norm sums in blocks: its sum of n squares within 2 n ε of the serial one's (the
+        // reductions' test), the square root within n ε relative.
+        const double bound = static_cast<double>(n) * std::numeric_limits<double>::epsilon();
         for (std::size_t k = 0; k < norms.size(); ++k)
-          BOOST_TEST(std::abs(norms[k] - serial_norms[k]) <= 1e-13 * serial_norms[k], build << ": norm " << k);
+          BOOST_TEST(std::abs(norms[k] - serial_norms[k]) <= bound * serial_norms[k], build << ": norm " << k);
       }
     SUNContext_Free(&ctx);
   }

@@ -19,11 +19,10 @@
 // * Element-wise operations are deferred: those of one family (a vector made here and its
 //   clones: all of an integrator's vectors, which SUNDIALS clones from the state) are queued and
 //   run together, chunk by chunk of `chunk` values, when a value is needed — a reduction, the
-//   data pointer (the Rhs), a vector of another family, destruction. CVODE's predictor alone
+//   data pointer (the Rhs), a vector of another family, destruction, a new array. CVODE's predictor alone
 //   is q(q+1)/2 linear sums over the Nordsieck array per step; run one by one they stream it
 //   from memory q(q+1)/2 times, queued once. Each element still gets the same operations in
 //   the same order: the results are bitwise those of running them one by one.
-// Each operation adds its wall time to the vectors' VectorTimes (`sphark run -v`).
 // * The operations are compiled three times (state_vector_ops.hpp): baseline, AVX2 and
 //   AVX-512, bitwise the same results; a vector gets the best build the CPU has, the one the
 //   pair loops use (SPHARK_KERNEL=baseline|avx2|avx512 asks for one).
@@ -35,12 +34,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
-#include <limits>
 #include <memory>
 #include <new>
 #include <stdexcept>
 #include <string>
-#include <vector>
 
 #include "sphark/hydro/system.hpp"
 #include "sphark/integrate/vectors.hpp"

@@ -345,6 +345,25 @@ BOOST_AUTO_TEST_CASE(reinitialize_adaptive_and_cvode_continue_with_the_right_val
   }
 }
 
+// A change of the particle set between two output times (inflow, outflow, a decomposed run's
+// migration) re-initialises the integrator on the way to the same output time: the steps after
+// it must still land on that time, not run past it. ERKStepReset clears ARKODE's stop time (a
+// defect of sphark's adaptive ARKODE until it set the stop time again after every reset: its
+// snapshots came out at t = 0.1015 and 0.3011 for output times 0.1 and 0.3 in channel_subsonic_2d).
+BOOST_AUTO_TEST_CASE(reinitialize_between_output_times_still_lands_on_the_output_time) {
+  for (const auto& s : {rk2(0.5), arkode_fixed("midpoint", 0.5), adaptive(IntegratorMethod::arkode, "", 1e-6),
+                        adaptive(IntegratorMethod::cvode, "", 1e-6)}) {
+    ResizableOde ode({-1.0, -2.0}, 0.02);
+    auto in = make_integrator(s, ode, std::vector<double>{1.0, 1.0});
+    for (int k = 0; k < 5; ++k) in->step(0.5);  // part of the way (dt <= 0.006 · 2 per step)
+    BOOST_TEST_REQUIRE(in->time() < 0.5);
+    const std::vector<double> y(in->state().begin(), in->state().end());
+    in->reinitialize(y, in->time());
+    while (in->time() < 0.5) in->step(0.5);
+    BOOST_TEST(in->time() == 0.5, s.table << " method " << int(s.method));
+  }
+}
+
 namespace {
 // y' = −y that fails for good (unrecoverable, < 0) from its `fail_at`-th evaluation on.
 class FailingOde final : public OdeSystem {

@@ -169,6 +169,9 @@ class Arkode final : public Integrator {
       allocate();  // every vector of the state's size
     }
     check(ERKStepReset(mem_, t_, y_.get()), "ERKStepReset");
+    // ERKStepReset clears the stop time (arkInit): set it again at the next step, or an
+    // adaptive step would run past the output time.
+    t_stop_ = std::numeric_limits<double>::quiet_NaN();
     cache_valid_ = false;
     last_t_valid_ = false;
     min_cfl_since_ = std::numeric_limits<double>::infinity();

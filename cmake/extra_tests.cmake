@@ -82,13 +82,18 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang" AND CMAKE_SYSTEM_PROCESSOR MATCHES 
   set_tests_properties(build_pair_loops_vectorised PROPERTIES LABELS "build" TIMEOUT 60)
 endif()
 
-# The command under mpirun (issue 13, step 1): `mpirun -np 1` bitwise the plain run for every
-# integrator (and through inflow/outflow's changes of the particle set); 2 ranks refused cleanly.
-# Label "mpi"; only when built with MPI. Each test starts its own mpirun (as root, oversubscribed).
+# The command under mpirun (issue 13): `mpirun -np 1` bitwise the plain run for every integrator
+# (and through inflow/outflow's changes of the particle set); decomposed on 2, 3 and 4 ranks
+# bitwise the plain run (rk2, ARKODE fixed) or within the tolerance (adaptive, CVODE); a failure
+# on one rank stops all; what is not decomposed is refused cleanly. Label "mpi"; only when built
+# with MPI. Each test starts its own mpirun (as root, oversubscribed).
 if(SPHARK_HAVE_MPI)
-  set(_cli_mpi_tests refused_np2)
+  set(_cli_mpi_tests refused_np2 failure_np3 decomposed_shock_tube_2d_adaptive)
   foreach(m rk2 arkode_fixed arkode_adaptive cvode)
     list(APPEND _cli_mpi_tests bitwise_shock_tube_2d_${m} bitwise_channel_subsonic_2d_${m})
+  endforeach()
+  foreach(m rk2 arkode_fixed)
+    list(APPEND _cli_mpi_tests decomposed_shock_tube_2d_${m} decomposed_galactic_disk_2d_${m})
   endforeach()
   sphark_cli_tests(cli_mpi_tests.py cli_mpi 300 ${_cli_mpi_tests})
   foreach(t ${_cli_mpi_tests})

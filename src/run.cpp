@@ -13,11 +13,40 @@
 #include "sphark/config.hpp"
 #include "sphark/io/hdf5_output.hpp"
 #include "sphark/setup.hpp"
+#include "parallel/domain.hpp"
 
 namespace sphark {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// `f`, rank 0's work on the files (the other ranks' f does nothing), with its failure every
+// rank's: on several ranks each rethrows rank 0's exception (CaseError, or std::runtime_error
+// with its message) instead of waiting in the next collective call for a rank that stopped.
+template <class F>
+void on_every_rank(const parallel::Communicator& comm, F&& f) {
+  if (comm.size() == 1) {
+    f();
+    return;
+  }
+  double code = 0.0;  // 0 fine, 1 CaseError, 2 another exception
+  std::string message;
+  try {
+    f();
+  } catch (const CaseError& e) {
+    code = 1.0;
+    message = e.what();
+  } catch (const std::exception& e) {
+    code = 2.0;
+    message = e.what();
+  }
+  const double worst = comm.max(code);
+  if (worst == 0.0) return;
+  const int from = static_cast<int>(comm.min(code > 0.0 ? double(comm.rank()) : double(comm.size())));
+  comm.broadcast(message, from);
+  if (worst == 1.0) throw CaseError(message);
+  throw std::runtime_error(message);
+}
 
 // Gas particles beyond the line of a wall side (SPEC §2.1–2.2: there should be none).
 std::size_t beyond_walls(const Scene& scene, const SphSystem& sys, std::span<const double> y) {
@@ -61,13 +90,28 @@ std::string format_duration(double s) {
 // diagnostics row and the wall check after every step, the verbose line and the progress line.
 class RunObservers final : public Observer {
  public:
-  RunObservers(io::SnapshotWriter& out, const RunOptions& opt, RunSummary& summary, std::ostream* log,
+  // out: null on the ranks other than 0 of a decomposed run (rank 0 writes the file).
+  RunObservers(io::SnapshotWriter* out, const RunOptions& opt, RunSummary& summary, std::ostream* log,
                Clock::time_point wall0)
       : out_(out), opt_(opt), summary_(summary), log_(log), wall0_(wall0), last_progress_(Clock::now()) {}
 
   void at_start(const Simulation& sim) override {
-    if (sim.scene().output.initial_snapshot)
-      write_state_snapshot(out_, sim.system(), sim.state(), sim.time(), sim.step());
+    if (sim.scene().output.initial_snapshot) snapshot(sim);
+  }
+
+  // The state as one snapshot; a decomposed run's gathered on rank 0 in id order (the serial
+  // run's particle order) and written there. Collective.
+  void snapshot(const Simulation& sim) {
+    if (!sim.system().distributed()) {
+      write_state_snapshot(*out_, sim.system(), sim.state(), sim.time(), sim.step());
+      return;
+    }
+    auto gathered = sim.system().gather(sim.state());
+    on_every_rank(sim.communicator(), [&] {
+      if (!out_) return;
+      const auto all = make_system(sim.system().parameters(), std::move(gathered.first));
+      write_state_snapshot(*out_, *all, gathered.second, sim.time(), sim.step());
+    });
   }
 
   void after_step(const Simulation& sim) override {
@@ -76,9 +120,12 @@ class RunObservers final : public Observer {
       summary_.beyond_walls_max = std::max(summary_.beyond_walls_max, beyond);
       summary_.beyond_walls_particle_steps += static_cast<long>(beyond);
     }
-    const Totals tot = totals(sim.system(), sim.state());
-    out_.append_diagnostics({sim.time(), sim.integrator().last_step(), sim.step(), sim.rhs_evaluations(), tot.mass,
-                             tot.momentum, tot.energy});
+    const Totals tot = sim.totals();
+    on_every_rank(sim.communicator(), [&] {
+      if (out_)
+        out_->append_diagnostics({sim.time(), sim.integrator().last_step(), sim.step(), sim.rhs_evaluations(),
+                                  tot.mass, tot.momentum, tot.energy});
+    });
     if (log_ && opt_.verbosity == Verbosity::verbose)
       *log_ << "step " << sim.step() << " t = " << sim.time() << " dt = " << sim.integrator().last_step() << "\n";
     if (log_ && opt_.progress && Clock::now() - last_progress_ > std::chrono::milliseconds(500)) {
@@ -92,12 +139,10 @@ class RunObservers final : public Observer {
     }
   }
 
-  void at_output(const Simulation& sim, std::size_t) override {
-    write_state_snapshot(out_, sim.system(), sim.state(), sim.time(), sim.step());
-  }
+  void at_output(const Simulation& sim, std::size_t) override { snapshot(sim); }
 
  private:
-  io::SnapshotWriter& out_;
+  io::SnapshotWriter* out_;
   const RunOptions& opt_;
   RunSummary& summary_;
   std::ostream* log_;
@@ -485,7 +530,12 @@ StartPoint load_restart(const Scene& scene, const std::string& file, long k) {
 }
 
 RunSummary run(const Scene& scene, const RunOptions& opt) {
-  parallel::require_one_rank(opt.communicator);  // before any file is touched
+  const parallel::Communicator& comm = opt.communicator;
+  const bool root = comm.is_root(), many = comm.size() > 1;
+  // Before any file is touched (the same answer on every rank).
+  if (many && !opt.restart.empty())
+    throw CaseError("--restart " + opt.restart + ": a restart on more than one rank is not implemented yet (issue 13): "
+                    "restart on one rank (without mpirun, or mpirun -np 1)");
   const auto wall0 = Clock::now();
   RunSummary summary;
   summary.output = !opt.output.empty() ? opt.output : !scene.output.file.empty() ? scene.output.file : scene.name + ".h5";
@@ -502,7 +552,11 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
   // The output is opened (both paths checked, the lock taken, the temporary created) before
   // the restart is read and the particles are made, so a path that cannot be written fails
   // first; until the first snapshot an existing output is left as it is.
-  io::SnapshotWriter out(summary.output, scene.dimension, scene.gamma, scene.case_text, opt.overwrite);
+  // On several ranks rank 0 writes the file; every rank stops if it cannot.
+  std::optional<io::SnapshotWriter> out;
+  on_every_rank(comm, [&] {
+    if (root) out.emplace(summary.output, scene.dimension, scene.gamma, scene.case_text, opt.overwrite);
+  });
   std::optional<StartPoint> start;
   std::size_t restart_index = 0;
   if (!opt.restart.empty()) {
@@ -515,42 +569,50 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
   const SphSystem& system = sim.system();
   summary.start_time = start_time;
   summary.start_step = step0;
-  summary.particles = system.gas_count();
+  summary.particles = sim.gas_count();
   summary.spacing = sim.initial_conditions().spacing;
   summary.h = system.h();
 
-  std::ostream* log = opt.verbosity == Verbosity::quiet ? nullptr : opt.log;
-  const std::size_t boundary_particles = system.particle_count() - summary.particles + system.halo().size();
+  std::ostream* log = opt.verbosity == Verbosity::quiet || !root ? nullptr : opt.log;
+  const std::size_t boundary_particles =
+      many ? 0 : system.particle_count() - summary.particles + system.halo().size();
   if (log)
     *log << "sphark: " << scene.name << ": " << summary.particles << " particles"
          << (boundary_particles > 0 ? " (+" + std::to_string(boundary_particles) + " boundary)" : std::string())
          << ", D = " << scene.dimension << ", spacing " << summary.spacing << ", h " << system.h() << ", "
          << sim.integrator().description() << ", to t = " << scene.end_time() << " -> " << summary.output
-         << (opt.communicator.is_mpi() ? ", MPI: 1 rank (the state an MPIPlusX vector)" : "") << "\n";
+         << (!opt.communicator.is_mpi() ? std::string()
+             : many ? ", MPI: " + std::to_string(comm.size()) + " ranks (slabs along " + "xyz"[system.domain()->axis()] +
+                          ", the state an MPIPlusX vector)"
+                    : std::string(", MPI: 1 rank (the state an MPIPlusX vector)"))
+         << "\n";
   if (log && !sim.start_warning().empty()) *log << "sphark: warning: " << sim.start_warning() << "\n";
   if (log && !opt.restart.empty())
     *log << "sphark: restart from " << opt.restart << " snapshot " << restart_index << ": t = " << start_time
          << ", step " << step0 << "\n";
 
-  summary.initial = totals(system, sim.state());
+  summary.initial = sim.totals();
   summary.has_walls = has_walls(scene);
-  RunObservers observers(out, opt, summary, log, wall0);
+  RunObservers observers(out ? &*out : nullptr, opt, summary, log, wall0);
   sim.add_observer(observers);
   if (auto failure = sim.run()) {
     summary.failed = true;
     summary.error = *failure;
     // Keep the state the failing step started from (the last accepted one), as a last snapshot.
-    write_state_snapshot(out, system, sim.state(), sim.time(), sim.step());
+    observers.snapshot(sim);
   }
   if (log && opt.progress) *log << "\r" << std::string(100, ' ') << "\r";
-  out.close();
+  on_every_rank(comm, [&] {
+    if (out) out->close();
+  });
 
   summary.end_time = sim.time();
   summary.counters = sim.integrator().counters();
-  summary.final = totals(system, sim.state());
+  summary.final = sim.totals();
   summary.wall_seconds = std::chrono::duration<double>(Clock::now() - wall0).count();
+  const double imbalance = many ? system.domain()->imbalance(system.particle_count()) : 1.0;
   // --quiet silences progress and the summary, never an error.
-  if (!log && opt.log && summary.failed) *opt.log << "sphark: FAILED: " << summary.error << "\n";
+  if (!log && opt.log && root && summary.failed) *opt.log << "sphark: FAILED: " << summary.error << "\n";
   if (log) {
     double dp = 0.0;  // the largest change of a momentum component
     for (int d = 0; d < 3; ++d) dp = std::max(dp, std::abs(summary.final.momentum[d] - summary.initial.momentum[d]));
@@ -571,6 +633,15 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
            << t.total_seconds - t.build_seconds - t.pair_seconds - t.scatter_seconds << " s), vector operations "
            << v.seconds << " s (" << v.calls << " calls), the rest " << summary.wall_seconds - t.total_seconds - v.seconds
            << " s (integrator, output, set-up)\n";
+      if (many) {
+        const parallel::ExchangeStats& x = system.domain()->stats();
+        const double per = x.evaluations > 0 ? 1.0 / double(x.evaluations) : 0.0;
+        *log << "sphark: ranks (rank 0's figures): halo copies received " << double(x.halo_particles) * per
+             << " and bytes sent " << double(x.bytes_sent) * per << " per Rhs evaluation; " << x.seconds
+             << " s in the halo exchange and the migration; " << x.migrated_particles
+             << " particles migrated in " << x.migrations << " steps, " << x.rebalances
+             << " re-balancings; particles per rank at the end: the largest " << imbalance << " x the mean\n";
+      }
     }
   }
   return summary;

@@ -4,6 +4,8 @@
 #include <iomanip>
 #include <sstream>
 
+#include "sphark/boundary/registry.hpp"
+
 namespace sphark {
 
 Totals totals(const SphSystem& sys, std::span<const double> y) {
@@ -57,9 +59,33 @@ std::string describe_failure(const IntegrationError& e, long step_offset) {
   return msg.str();
 }
 
+namespace {
+
+// What a run on more than one rank cannot take yet (issue 13), as the case says it; "" if none.
+std::string decomposition_refusal(const Scene& scene) {
+  for (int a = 0; a < scene.dimension; ++a)
+    for (int s = 0; s < 2; ++s) {
+      const BoundaryKind k = scene.boundary[a][s];
+      if (k != BoundaryKind::free && k != BoundaryKind::periodic)
+        return std::string("boundary.") + "xyz"[a] + " = \"" + std::string(boundary_info(k).name) +
+               "\": runs on more than one rank take free and periodic sides only so far (issue 13); run it on "
+               "one rank (without mpirun, or mpirun -np 1) with --threads";
+    }
+  if (scene.scheme.modern())
+    return "sph.scheme: runs on more than one rank take the paper's scheme only so far (issue 13); run the modern "
+           "scheme on one rank (without mpirun, or mpirun -np 1) with --threads";
+  return "";
+}
+
+}  // namespace
+
 Simulation::Simulation(const Scene& scene, int threads, std::optional<StartPoint> start, parallel::Communicator comm)
     : scene_(scene) {
-  parallel::require_one_rank(comm);
+  if (comm.size() > 1) {
+    if (start) throw CaseError(scene_.name + ": a restart on more than one rank is not implemented yet (issue 13): "
+                               "restart on one rank (without mpirun, or mpirun -np 1)");
+    if (const std::string why = decomposition_refusal(scene_); !why.empty()) throw CaseError(scene_.name + ": " + why);
+  }
   ic_ = make_initial_conditions(scene_);  // the set-up's own refusals first (plan_setup)
   start_warning_ = check_consistent_start(scene_);
   try {
@@ -81,8 +107,29 @@ Simulation::Simulation(const Scene& scene, int threads, std::optional<StartPoint
     start_step_ = start->step;
     start_evaluations_ = start->rhs_evaluations;
   }
-  integrator_ = make_integrator(scene_.integrator, *system_, start ? start->state : ic_.state, start_time_, vectors_);
+  // On several ranks each made the whole set-up (the same on every rank) and keeps its share.
+  const std::vector<double> y0 = comm.size() > 1 ? system_->distribute(comm, ic_.state)
+                                 : start           ? start->state
+                                                   : ic_.state;
+  integrator_ = make_integrator(scene_.integrator, *system_, y0, start_time_, vectors_);
 }
+
+Totals Simulation::totals() const {
+  Totals t = sphark::totals(*system_, state());
+  if (system_->distributed()) {
+    double v[5] = {t.mass, t.momentum[0], t.momentum[1], t.momentum[2], t.energy};
+    vectors_->communicator().sum(v);
+    t = Totals{v[0], {v[1], v[2], v[3]}, v[4]};
+  }
+  return t;
+}
+
+std::size_t Simulation::gas_count() const {
+  const auto n = static_cast<long long>(system_->gas_count());
+  return system_->distributed() ? static_cast<std::size_t>(vectors_->communicator().sum(n)) : system_->gas_count();
+}
+
+const parallel::Communicator& Simulation::communicator() const { return vectors_->communicator(); }
 
 Simulation::~Simulation() = default;
 
@@ -96,6 +143,10 @@ void Simulation::step(double t_stop) {
   // Between steps: inflow, outflow, re-entry (a new particle set re-initialises the integrator).
   if (system_->has_particle_actions())
     if (auto y = system_->update_particle_set(time(), state())) integrator_->reinitialize(*y, time());
+  // On several ranks: the particles that crossed a cut go to their new rank (every rank learns
+  // whether any did, and all re-initialise together).
+  if (system_->distributed())
+    if (auto y = system_->migrate(state())) integrator_->reinitialize(*y, time());
   for (Observer* o : observers_) o->after_step(*this);
 }
 

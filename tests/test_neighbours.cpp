@@ -3,6 +3,7 @@
 #include <boost/test/unit_test.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 #include <set>
@@ -196,6 +197,66 @@ BOOST_AUTO_TEST_CASE(half_stencil_visits_each_unordered_pair_once) {
   compare_half<2>(700, {false, true}, 33, true);
   compare_half<3>(1200, {true, true, true}, 34, true);
   compare_half<3>(1200, {true, false, true}, 35, true);
+}
+
+// A decomposed run (src/parallel/domain.hpp) builds each rank's list from a part of the
+// particles on the grid of all of them: with set_extent, a part gets the whole set's grid —
+// its cells, its numbering (the layer axis) — and every particle of the part lands in the cell
+// it has in the whole set's list, whose coordinate cell_coordinate() gives beforehand.
+BOOST_AUTO_TEST_CASE(an_extent_gives_a_part_the_grid_of_the_whole) {
+  std::mt19937 rng(41);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<double> all;
+  for (int i = 0; i < 2000; ++i) all.insert(all.end(), {3.0 * u(rng), 0.5 + u(rng)});
+  for (const std::array<bool, 2> wraps : {std::array<bool, 2>{false, false}, std::array<bool, 2>{false, true}}) {
+    CellList<2> whole, part;
+    whole.configure(wraps, {0.0, 0.5}, {3.0, 1.5}, 0.07);
+    part.configure(wraps, {0.0, 0.5}, {3.0, 1.5}, 0.07);
+    whole.build(all.data(), all.size() / 2);
+    CellList<2>::Extent e{{all[0], all[1]}, {all[0], all[1]}, all.size() / 2};
+    for (std::size_t i = 0; i < all.size() / 2; ++i)
+      for (int d = 0; d < 2; ++d) {
+        e.lo[d] = std::min(e.lo[d], all[2 * i + d]);
+        e.hi[d] = std::max(e.hi[d], all[2 * i + d]);
+      }
+    // The part: the particles with x in [1, 1.4) — far from the whole set's bounding box.
+    std::vector<double> some;
+    std::vector<std::size_t> index;
+    for (std::size_t i = 0; i < all.size() / 2; ++i)
+      if (all[2 * i] >= 1.0 && all[2 * i] < 1.4) {
+        some.insert(some.end(), {all[2 * i], all[2 * i + 1]});
+        index.push_back(i);
+      }
+    part.set_extent(&e);
+    part.build(some.data(), index.size());
+    BOOST_TEST((part.cells() == whole.cells()));
+    BOOST_TEST(part.layer_count() == whole.layer_count());
+    // Cell of each particle: from the whole list's order, from the part's, and predicted.
+    std::vector<std::size_t> cell_whole(all.size() / 2), cell_part(index.size());
+    for (std::size_t c = 0; c < whole.cell_count(); ++c)
+      for (std::uint32_t k = whole.cell_begin(c); k < whole.cell_end(c); ++k) cell_whole[whole.order()[k]] = c;
+    for (std::size_t c = 0; c < part.cell_count(); ++c)
+      for (std::uint32_t k = part.cell_begin(c); k < part.cell_end(c); ++k) cell_part[part.order()[k]] = c;
+    std::size_t wrong = 0;
+    for (std::size_t j = 0; j < index.size(); ++j) wrong += cell_part[j] != cell_whole[index[j]];
+    BOOST_TEST(wrong == 0u);
+    // cell_coordinate on a grid planned for the extent, without building: the cell's coordinates.
+    CellList<2> plan;
+    plan.configure(wraps, {0.0, 0.5}, {3.0, 1.5}, 0.07);
+    plan.plan(e);
+    // x has the most cells (3 / 0.07 against 1 / 0.07), so it is the slowest axis of the numbering.
+    BOOST_TEST_REQUIRE(plan.cells()[0] > plan.cells()[1]);
+    std::size_t off = 0;
+    for (std::size_t j = 0; j < index.size(); ++j) {
+      const std::size_t c = plan.cell_coordinate(1, some[2 * j + 1]) + plan.cells()[1] * plan.cell_coordinate(0, some[2 * j]);
+      off += c != cell_whole[index[j]];
+    }
+    BOOST_TEST(off == 0u);
+    // Without the extent the part gets a grid of its own.
+    part.set_extent(nullptr);
+    part.build(some.data(), index.size());
+    BOOST_TEST((part.cells() != whole.cells()));
+  }
 }
 
 BOOST_AUTO_TEST_CASE(too_short_periodic_axis_is_an_error) {

@@ -71,8 +71,10 @@ class Simulation {
   // The scene's set-up (CaseError for a scene that cannot be set up, or whose raw region step the
   // scheme cannot start from: setup.hpp, check_consistent_start), on `threads` Rhs threads
   // (0: OpenMP's default); from `start` instead of t = 0 when given; the state an MPI vector over
-  // `comm` when that is an MPI communicator (integrate/vectors.hpp; one rank only until domain
-  // decomposition lands, issue 13).
+  // `comm` when that is an MPI communicator (integrate/vectors.hpp). On more than one rank the
+  // particles are decomposed (SphSystem::distribute; so far gas with free and periodic sides,
+  // the paper's scheme, no restart: CaseError otherwise) and every member function is
+  // collective: every rank calls it.
   explicit Simulation(const Scene& scene, int threads = 0, std::optional<StartPoint> start = std::nullopt,
                       parallel::Communicator comm = {});
   ~Simulation();
@@ -94,6 +96,12 @@ class Simulation {
   std::span<const double> state() const { return integrator_->state(); }
   // Wall time of the state vectors' operations since the set-up (`sphark run -v`).
   const VectorTimes& vector_times() const { return vectors_->times(); }
+
+  // The conserved totals of the gas of every rank (Σ over ranks in rank order); its count.
+  Totals totals() const;
+  std::size_t gas_count() const;
+  // The ranks the particles are spread over (decomposed when it has more than one).
+  const parallel::Communicator& communicator() const;
 
   // Replaces the state and time (the integrator restarts from them).
   void set_state(std::span<const double> y, double t);

@@ -6,6 +6,7 @@
 #include <iostream>
 #include <new>
 #include <optional>
+#include <string>
 
 #include "commands.hpp"
 #include "options.hpp"
@@ -44,9 +45,9 @@ int sphark_main(int argc, char** argv) {
 }
 
 // Under mpirun (or srun), MPI lives as long as this function: initialised first, finalised on
-// every return and every exception (the Session's destructor). Until domain decomposition lands
-// (issue 13) every command refuses more than one rank, with one message from rank 0 and the
-// status of a bad input on every rank: none waits for another.
+// every return and every exception (the Session's destructor). `sphark run` runs on any number
+// of ranks (domain decomposition, issue 13); every other command refuses more than one, with
+// one message from rank 0 and the status of a bad input on every rank: none waits for another.
 int mpi_main(int argc, char** argv) {
   std::optional<sphark::parallel::Session> mpi;
   try {
@@ -67,8 +68,9 @@ int mpi_main(int argc, char** argv) {
     return sphark::exit_bad_input;
   }
 #endif
+  // Only `sphark run` is decomposed (issue 13); every other command would run P times over.
   const auto world = sphark::parallel::Communicator::world();
-  if (world.size() > 1) {
+  if (world.size() > 1 && !(argc > 1 && std::string(argv[1]) == "run")) {
     if (world.is_root()) std::cerr << "sphark: " << sphark::parallel::more_than_one_rank_message(world.size()) << "\n";
     return sphark::exit_bad_input;
   }

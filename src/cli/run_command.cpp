@@ -17,16 +17,19 @@ namespace {
 int run_command(const std::string& case_path, const std::vector<std::string>& sets, const std::string& output,
                 bool force, int threads, bool quiet, bool verbose, const std::string& restart,
                 long restart_snapshot) {
+  // On several ranks every rank meets the same error (the same case, or rank 0's files: run.cpp)
+  // and rank 0 says it.
+  const bool say = ::sphark::parallel::Communicator::world().is_root();
   std::error_code ec;
   if (std::filesystem::is_directory(case_path, ec)) {
-    std::cerr << "sphark: " << case_path << ": is a directory, not a case file\n";
+    if (say) std::cerr << "sphark: " << case_path << ": is a directory, not a case file\n";
     return ::sphark::exit_bad_input;
   }
   ::sphark::Scene scene;
   try {
     scene = ::sphark::load_scene(case_path, sets);
   } catch (const ::sphark::CaseError& e) {
-    std::cerr << "sphark: " << e.what() << "\n";
+    if (say) std::cerr << "sphark: " << e.what() << "\n";
     return ::sphark::exit_bad_input;
   }
   ::sphark::RunOptions opt;
@@ -43,7 +46,7 @@ int run_command(const std::string& case_path, const std::vector<std::string>& se
   // Open MPI's mpirun binds a rank to one core by default (up to 2 ranks): --threads N would then
   // put N threads on one core, a slowdown nothing else reports.
   cpu_set_t cpus;
-  if (opt.communicator.is_mpi() && threads > 1 && !quiet && sched_getaffinity(0, sizeof cpus, &cpus) == 0 &&
+  if (opt.communicator.is_mpi() && say && threads > 1 && !quiet && sched_getaffinity(0, sizeof cpus, &cpus) == 0 &&
       CPU_COUNT(&cpus) < threads)
     std::cerr << "sphark: warning: --threads " << threads << ", but mpirun lets this rank run on " << CPU_COUNT(&cpus)
               << " CPU(s) only: the threads share them. Give the rank its cores: mpirun --map-by slot:PE=" << threads
@@ -52,10 +55,10 @@ int run_command(const std::string& case_path, const std::vector<std::string>& se
     const auto summary = ::sphark::run(scene, opt);
     return summary.failed ? ::sphark::exit_run_failed : ::sphark::exit_ok;
   } catch (const ::sphark::CaseError& e) {
-    std::cerr << "sphark: " << e.what() << "\n";
+    if (say) std::cerr << "sphark: " << e.what() << "\n";
     return ::sphark::exit_bad_input;
   } catch (const std::exception& e) {
-    std::cerr << "sphark: " << e.what() << "\n";
+    if (say) std::cerr << "sphark: " << e.what() << "\n";
     return ::sphark::exit_io_error;
   }
 }

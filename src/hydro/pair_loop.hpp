@@ -5,11 +5,13 @@
 // its index order.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
 
 #include "sphark/hydro/system.hpp"
+#include "sphark/neighbours/cell_list.hpp"
 
 namespace sphark::hydro {
 
@@ -28,7 +30,25 @@ struct PairInput {
   const double* alpha = nullptr;
   // Per index (halo first): which of (23) and (24) the particle's state bounds; null: all, both.
   const std::uint8_t* limit_mask = nullptr;
+  // A domain-decomposed run (src/parallel/domain.hpp): the cell grid is that of all ranks'
+  // particles — their bounding box [extent_lo, extent_hi] and count — not of these (CellList::
+  // set_extent), so that every sum runs in the serial run's order.
+  bool global_extent = false;
+  std::array<double, 3> extent_lo{}, extent_hi{};
+  std::size_t extent_n = 0;
 };
+
+// The grid extent a PairInput asks for (null: that of its particles).
+template <int D>
+inline const typename CellList<D>::Extent* input_extent(const PairInput& in, typename CellList<D>::Extent& e) {
+  if (!in.global_extent) return nullptr;
+  for (int d = 0; d < D; ++d) {
+    e.lo[d] = in.extent_lo[d];
+    e.hi[d] = in.extent_hi[d];
+  }
+  e.n = in.extent_n;
+  return &e;
+}
 
 struct PairOutput {
   // Derivatives of the state's particles, in the state's blocks: dr/dt = u, du/dt (9) with the

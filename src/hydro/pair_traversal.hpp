@@ -50,6 +50,8 @@ class Traversal final : public PairLoop, private SlabPlan {
     // machine a spinning barrier far more. The result does not depend on it (gather form).
     const int nthreads = n < min_parallel_particles ? 1 : threads > 0 ? threads : omp_get_max_threads();
     const auto t0 = Clock::now();
+    typename CellList<D>::Extent extent;
+    cells_.set_extent(input_extent<D>(in, extent));
     cells_.build(in.halo_position, in.n_halo, in.position, in.n, nthreads, /*store_coordinates=*/false);
     plan(cells_, nthreads);
     gather(in, nthreads);

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "../boundary/boundary.hpp"
+#include "../parallel/domain.hpp"
 #include "sphark/boundary/registry.hpp"
 #include "pair_loop.hpp"
 
@@ -161,6 +162,7 @@ int SphSystem::check_state(double t, const double* y) {
 }
 
 int SphSystem::evaluate(double t, const double* y, double* ydot) {
+  if (domain_) return evaluate_distributed(t, y, ydot);
   const auto t0 = Clock::now();
   if (const int flag = check_state(t, y); flag != 0) return flag;
   const ConstStateView v(y, layout_);
@@ -232,6 +234,135 @@ int SphSystem::evaluate(double t, const double* y, double* ydot) {
   ++evaluations_;
   other_seconds_ += std::chrono::duration<double>(Clock::now() - t0).count();
   return 0;
+}
+
+namespace {
+// The state of gas particles p (a gas-only layout: no wall block, no α).
+std::vector<double> state_of(const parallel::LocalParticles& p, int D) {
+  const StateLayout l{D, p.size(), 0};
+  std::vector<double> y(l.size());
+  const StateView w(y.data(), l);
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    for (int d = 0; d < D; ++d) {
+      w.x(i, d) = p.position[i * D + d];
+      w.u(i, d) = p.velocity[i * D + d];
+    }
+    w.rho(i) = p.density[i];
+    w.e(i) = p.energy[i];
+  }
+  return y;
+}
+}  // namespace
+
+// The Rhs of a decomposed system (src/parallel/domain.hpp): this rank's particles and the halo
+// copies of the others', in id order, on the grid of all ranks' particles; the derivatives of
+// its own, and the step limits and any refusal agreed by every rank.
+int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
+  const auto t0 = Clock::now();
+  if (const int flag = domain_->agree_failure(check_state(t, y), failure_); flag != 0) return flag;
+  const parallel::Domain::Combined& c = domain_->exchange(local_particles(y));
+  const parallel::LocalParticles& p = c.particles;
+  const std::size_t m = p.size();
+  const int D = params_.dimension;
+  d_position_.resize(m * D);
+  d_velocity_.resize(m * D);
+  d_density_.resize(m);
+  d_energy_.resize(m);
+  hydro::PairInput in;
+  in.n = m;
+  in.position = p.position.data();
+  in.velocity = p.velocity.data();
+  in.density = p.density.data();
+  in.energy = p.energy.data();
+  in.mass = p.mass.data();
+  in.limit_mask = c.limit_mask.data();
+  in.global_extent = true;
+  in.extent_lo = c.extent_lo;
+  in.extent_hi = c.extent_hi;
+  in.extent_n = c.extent_n;
+  hydro::PairOutput out;
+  out.dposition = d_position_.data();
+  out.dvelocity = d_velocity_.data();
+  out.ddensity = d_density_.data();
+  out.denergy = d_energy_.data();
+  int flag = 0;
+  try {
+    pairs_->evaluate(in, out, threads_);
+  } catch (const std::exception& e) {
+    failure_ = RhsFailure{t, -1, e.what()};
+    flag = -1;
+  }
+  if ((flag = domain_->agree_failure(flag, failure_)) != 0) return flag;
+  const StateView dv(ydot, layout_);
+  for (std::size_t k = 0; k < m; ++k) {
+    const std::int64_t i = c.own_index[k];
+    if (i < 0) continue;
+    const auto j = static_cast<std::size_t>(i);
+    for (int d = 0; d < D; ++d) {
+      dv.x(j, d) = d_position_[k * D + d];
+      dv.u(j, d) = d_velocity_[k * D + d];
+    }
+    dv.rho(j) = d_density_[k];
+    dv.e(j) = d_energy_[k];
+  }
+  // (22)–(24) over every rank's particles: minima, exact in any order.
+  limits_ = StepLimits{domain_->communicator().min(out.limits.force_dt), domain_->communicator().min(out.limits.signal_dt)};
+  failure_.reset();
+  ++evaluations_;
+  other_seconds_ += std::chrono::duration<double>(Clock::now() - t0).count();
+  return 0;
+}
+
+parallel::LocalParticles SphSystem::local_particles(const double* y) const {
+  const ConstStateView v(y, layout_);
+  parallel::LocalParticles p;
+  const auto pos = v.positions(), vel = v.velocities();
+  p.position.assign(pos.begin(), pos.end());
+  p.velocity.assign(vel.begin(), vel.end());
+  p.density.assign(v.densities().begin(), v.densities().end());
+  p.energy.assign(v.energies().begin(), v.energies().end());
+  p.mass = particles_.mass;
+  p.id = particles_.id;
+  return p;
+}
+
+// This rank's particles become `p`; returns their state.
+std::vector<double> SphSystem::adopt(const parallel::LocalParticles& p) {
+  const int D = params_.dimension;
+  particles_.mass = p.mass;
+  particles_.id = p.id;
+  kinds_.assign(p.size(), ParticleKind::gas);
+  owners_.assign(p.size(), -1);
+  layout_.n = p.size();
+  update_limit_mask();
+  return state_of(p, D);
+}
+
+std::vector<double> SphSystem::distribute(const parallel::Communicator& comm, std::span<const double> y) {
+  if (has_boundaries() || halo_.size() != 0)
+    throw std::invalid_argument("runs on more than one rank take free and periodic sides only so far (issue 13): "
+                                "walls, inflow, outflow and re-entry need their boundary particles exchanged too");
+  if (params_.scheme.modern() || layout_.n_alpha != 0)
+    throw std::invalid_argument("runs on more than one rank take the paper's scheme only so far (issue 13): "
+                                "set sph.scheme = \"paper\" or run on one rank");
+  if (y.size() != layout_.size())
+    throw std::invalid_argument("distribute: the state has " + std::to_string(y.size()) + " values, the system " +
+                                std::to_string(layout_.size()));
+  domain_ = std::make_unique<parallel::Domain>(comm, params_.dimension, params_.wraps, params_.domain_min,
+                                               params_.domain_max, params_.support_radius());
+  return adopt(domain_->decompose(local_particles(y.data())));
+}
+
+std::optional<std::vector<double>> SphSystem::migrate(std::span<const double> y) {
+  if (!domain_) return std::nullopt;
+  auto next = domain_->migrate(local_particles(y.data()));
+  if (!next) return std::nullopt;
+  return adopt(*next);
+}
+
+std::pair<ParticleConstants, std::vector<double>> SphSystem::gather(std::span<const double> y) const {
+  const parallel::LocalParticles all = domain_ ? domain_->gather(local_particles(y.data())) : local_particles(y.data());
+  return {ParticleConstants{all.mass, all.id}, state_of(all, params_.dimension)};
 }
 
 bool SphSystem::has_particle_actions() const {

@@ -25,11 +25,16 @@ bool Integrator::replace_state(std::span<const double> y, double t) {
   if (y.size() != system_.state_size())
     throw std::invalid_argument("reinitialize: the state has " + std::to_string(y.size()) + " values, the system " +
                                 std::to_string(system_.state_size()));
-  const bool resized = local_length(y_.get()) != y.size();
+  bool resized = local_length(y_.get()) != y.size();
+  // A decomposed run changes the lengths of some ranks only, but an MPI vector is made by all
+  // of them together (N_VMake_MPIPlusX sums the lengths): all make theirs when any must.
+  if (const auto& comm = vectors_->communicator(); comm.size() > 1) resized = comm.max(resized ? 1.0 : 0.0) > 0.0;
   if (resized) y_ = vectors_->make(y);
   else std::copy(y.begin(), y.end(), vector_data(y_.get()));
+  // A new particle set at the same time (inflow, outflow, migration) keeps the last step's size
+  // (the diagnostics row of that step reports it); a state at another time has taken no step.
+  if (t != t_) dt_ = 0.0;
   t_ = t;
-  dt_ = 0.0;
   return resized;
 }
 

@@ -11,8 +11,9 @@ namespace sphark::parallel {
 
 std::string more_than_one_rank_message(int size) {
   return "launched on " + std::to_string(size) +
-         " MPI ranks: runs on more than one rank need domain decomposition, which is not implemented yet (issue 13); "
-         "run on one rank (without mpirun, or mpirun -np 1) and use --threads for the cores of one node";
+         " MPI ranks: only `sphark run` is domain-decomposed (issue 13); the other commands need domain decomposition "
+         "of their own, not implemented: run them on one rank (without mpirun, or mpirun -np 1), with --threads for "
+         "the cores of one node";
 }
 
 void require_one_rank(const Communicator& comm) {
@@ -84,6 +85,18 @@ double Communicator::sum(double local) const {
 
 long long Communicator::sum(long long local) const { return all_reduce(*this, local, MPI_LONG_LONG, MPI_SUM); }
 
+void Communicator::sum(std::span<double> values) const {
+  if (!mpi_ || size_ == 1) return;
+  const std::size_t n = values.size();
+  std::vector<double> all(n * static_cast<std::size_t>(size_));
+  MPI_Allgather(values.data(), static_cast<int>(n), MPI_DOUBLE, all.data(), static_cast<int>(n), MPI_DOUBLE, comm_);
+  for (std::size_t k = 0; k < n; ++k) {
+    double total = 0.0;
+    for (int r = 0; r < size_; ++r) total += all[static_cast<std::size_t>(r) * n + k];
+    values[k] = total;
+  }
+}
+
 void Communicator::broadcast(std::span<double> values, int root) const {
   if (mpi_) MPI_Bcast(values.data(), static_cast<int>(values.size()), MPI_DOUBLE, root, comm_);
 }
@@ -127,6 +140,7 @@ double Communicator::min(double local) const { return local; }
 double Communicator::max(double local) const { return local; }
 double Communicator::sum(double local) const { return local; }
 long long Communicator::sum(long long local) const { return local; }
+void Communicator::sum(std::span<double>) const {}
 void Communicator::broadcast(std::span<double>, int) const {}
 void Communicator::broadcast(std::string&, int) const {}
 void Communicator::abort(int status) const { std::exit(status); }

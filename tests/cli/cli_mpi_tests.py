@@ -1,18 +1,31 @@
 #!/usr/bin/python3
-"""The command under mpirun (issue 13, step 1: before domain decomposition).
+"""The command under mpirun (issue 13).
 
     cli_mpi_tests.py SPHARK_EXE SOURCE_DIR TEST_NAME
 
-bitwise_CASE_METHOD: `mpirun -np 1 sphark run CASE` (the state an MPIPlusX vector over sphark's
-own) writes every snapshot and the diagnostics bitwise as the plain `sphark run` (sphark's vector
-alone); METHOD is rk2, arkode_fixed, arkode_adaptive or cvode, CASE shock_tube_2d (reduced end
-time) or channel_subsonic_2d (inflow and outflow: the vectors are made again as the particle
-set changes). refused_np2: on 2 ranks every command refuses with one message, exit 2, no file
-written, within a timeout (no rank waits for another).
+bitwise_CASE_METHOD (step 1): `mpirun -np 1 sphark run CASE` (the state an MPIPlusX vector over
+sphark's own) writes every snapshot and the diagnostics bitwise as the plain `sphark run` (sphark's
+vector alone); METHOD is rk2, arkode_fixed, arkode_adaptive or cvode, CASE shock_tube_2d (reduced
+end time) or channel_subsonic_2d (inflow and outflow: the vectors are made again as the particle
+set changes).
+
+decomposed_CASE_METHOD (step 2, domain decomposition): on 2, 3 and 4 ranks (oversubscribed) every
+snapshot is bitwise that of the plain run — rk2 and ARKODE fixed-step, shock_tube_2d and
+galactic_disk_2d (reduced) —; the diagnostics' times, steps and evaluations are the same and their
+totals equal to round-off (summed over ranks in another order). decomposed_shock_tube_2d_adaptive:
+adaptive ARKODE and CVODE, whose norms are sums over ranks (and which restart when particles
+migrate), agree with the plain run to their tolerance.
+
+failure_np3: a run that blows up (K = 1.9) stops every rank with the plain run's one message and
+exit 1, its snapshots (the last accepted state last) bitwise the plain run's. refused_np2: on 2
+ranks every command but run, a restart, a case with walls and an output that cannot be written
+end with one message, their exit status, no file written, within a timeout (no rank waits for
+another).
 mpirun is run as root with OMPI_ALLOW_RUN_AS_ROOT(_CONFIRM) and --oversubscribe, as in CI.
 Needs Debian's /usr/bin/python3 with h5py and numpy, and Open MPI's mpirun (openmpi-bin).
 """
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -112,6 +125,133 @@ def bitwise_test(tmp, case, method):
     print(err_mpi.strip())
 
 
+# Decomposed runs: reduced cases (a few hundred steps; the disk through t = 6.38, about a
+# rotation at its edge, so particles cross the cuts and migrate).
+DECOMPOSED = {
+    "shock_tube_2d": ["--set", "output.times=[0.01, 0.03]"],
+    "galactic_disk_2d": ["--set", "particles.count=4000", "--set", "output.times=[2.0, 6.38]"],
+}
+DIAGNOSTICS_EXACT = ("time", "dt", "step")
+
+
+def decomposed_runs(tmp, case, method, ranks):
+    """The plain run and the runs on `ranks` ranks of CASE with METHOD (1 thread each): the files."""
+    args = ["run", os.path.join(SRC, "cases", case + ".toml"), "--threads", "1", "-v", "-f"] + DECOMPOSED[case] + METHODS[method]
+    code, _, err = command(args + ["-o", "plain.h5"], tmp)
+    if code != 0:
+        fail("plain run: exit %d: %s" % (code, err))
+    files = {}
+    for p in ranks:
+        out = "np%d.h5" % p
+        code, _, err = command(args + ["-o", out], tmp, ranks=p)
+        if code != 0:
+            fail("mpirun -np %d: exit %d: %s" % (p, code, err))
+            continue
+        if ("MPI: %d ranks" % p) not in err:
+            fail("mpirun -np %d: the run does not say it runs on %d ranks: %s" % (p, p, err))
+        if "halo copies received" not in err:
+            fail("mpirun -np %d -v: no line on the halo exchange: %s" % (p, err))
+        m = re.search(r"migrated in (\d+) steps", err)
+        files[p] = (out, int(m.group(1)) if m else -1)
+        print("np %d: %s" % (p, [l for l in err.splitlines() if "halo copies" in l]))
+    return files
+
+
+def snapshots(path):
+    with h5py.File(path, "r") as f:
+        return {k: contents(f["snapshots"][k]) for k in f["snapshots"]}, {k: f["diagnostics"][k][()] for k in f["diagnostics"]}
+
+
+def decomposed_bitwise_test(tmp, case, method):
+    files = decomposed_runs(tmp, case, method, [2, 3, 4])
+    plain, plain_diag = snapshots(os.path.join(tmp, "plain.h5"))
+    for p, (out, migrations) in files.items():
+        snaps, diag = snapshots(os.path.join(tmp, out))
+        if sorted(snaps) != sorted(plain):
+            fail("np %d: snapshots %s, the plain run %s" % (p, sorted(snaps), sorted(plain)))
+            continue
+        compared = 0
+        for k in plain:
+            if sorted(plain[k]) != sorted(snaps[k]):
+                fail("np %d, snapshot %s: datasets differ: %s" % (p, k, sorted(set(plain[k]) ^ set(snaps[k]))))
+                continue
+            for name in plain[k]:
+                if not same(plain[k][name], snaps[k][name]):
+                    fail("np %d, snapshot %s: %s differs from the plain run's" % (p, k, name))
+                compared += 1
+        for name in DIAGNOSTICS_EXACT:
+            if not same(plain_diag[name], diag[name]):
+                fail("np %d: diagnostics %s differ from the plain run's" % (p, name))
+        # A migration re-initialises the integrator: ARKODE evaluates f(t^n, y^n) once more
+        # (its first stage is not taken from the old particle set), rk2 not.
+        extra = int(diag["rhs_evals"][-1]) - int(plain_diag["rhs_evals"][-1])
+        if not (0 <= extra <= (migrations if method != "rk2" else 0)):
+            fail("np %d: %d Rhs evaluations more than the plain run, with %d migrations" % (p, extra, migrations))
+        # The totals are sums over the ranks' sums: the serial sum's round-off, not its bits —
+        # at most n eps (3e4 x 1.1e-16 ~ 3e-12 for 30 000 particles; 1e-11 allowed) of the sum of
+        # the terms' magnitudes: M, E, and for the momentum (whose sum is ~0) Σ m|u| <=
+        # sqrt(2 M E) (Cauchy–Schwarz; E = Σ m(½u² + e) >= Σ ½ m u²).
+        M, E = np.asarray(plain_diag["mass"], float), np.asarray(plain_diag["energy"], float)
+        scales = {"mass": np.max(np.abs(M)), "energy": np.max(np.abs(E)), "momentum": np.max(np.sqrt(2 * M * np.abs(E)))}
+        for name, scale in scales.items():
+            a, b = np.asarray(plain_diag[name], float), np.asarray(diag[name], float)
+            if a.shape != b.shape or np.max(np.abs(a - b)) > 1e-11 * scale:
+                fail("np %d: diagnostics %s differ beyond round-off (%g of %g)"
+                     % (p, name, np.max(np.abs(a - b)) if a.shape == b.shape else -1, scale))
+        steps = int(plain_diag["step"][-1])
+        print("%s %s np %d: %d snapshot datasets bitwise the plain run's (%d snapshots, %d steps)"
+              % (case, method, p, compared, len(plain), steps))
+
+
+def test_decomposed_shock_tube_2d_adaptive(tmp):
+    # Adaptive ARKODE and CVODE, rtol 1e-4: their error norms are sums over the ranks (another
+    # rounding) and a migration restarts their step-size history (CVODE: its order). Measured
+    # (issue 13 note): largest field difference 5e-6 (ARKODE) and 3.7e-5 (CVODE) of the field's
+    # largest value after two migrations on 2 ranks, ~1e-7 on 3 ranks without; 10 rtol leaves
+    # room and still catches a lost halo (a missing neighbour changes densities by ~1e-2).
+    rtol = 1e-4
+    for method in ("arkode_adaptive", "cvode"):
+        files = decomposed_runs(tmp, "shock_tube_2d", method, [2, 3])
+        with h5py.File(os.path.join(tmp, "plain.h5"), "r") as P:
+            ref = {k: P["snapshots"][k] for k in P["snapshots"]}
+            for p, (out, _) in files.items():
+                with h5py.File(os.path.join(tmp, out), "r") as M:
+                    for k, g in ref.items():
+                        h = M["snapshots"][k]
+                        if float(g.attrs["time"]) != float(h.attrs["time"]):
+                            fail("%s np %d snapshot %s: time %r, the plain run %r" % (method, p, k, h.attrs["time"], g.attrs["time"]))
+                        if not np.array_equal(g["id"][()], h["id"][()]):
+                            fail("%s np %d snapshot %s: particle ids differ" % (method, p, k))
+                            continue
+                        worst = 0.0
+                        for name in ("position", "velocity", "density", "internal_energy", "pressure"):
+                            a, b = g[name][()], h[name][()]
+                            worst = max(worst, float(np.max(np.abs(a - b)) / max(np.max(np.abs(a)), 1e-300)))
+                        if worst > 10 * rtol:
+                            fail("%s np %d snapshot %s: fields differ by %.3g of their largest value (> 10 rtol)" % (method, p, k, worst))
+                    print("%s np %d: largest relative difference at the last snapshot %.3g" % (method, p, worst))
+
+
+def test_failure_np3(tmp):
+    # K = 1.9: the run blows up (a density goes negative) on one rank's particle.
+    args = ["run", os.path.join(SRC, "cases", "shock_tube_2d.toml"), "--threads", "1", "-q",
+            "--set", "integrator.courant=1.9", "--set", "output.times=[0.005, 0.05]"]
+    code, _, err = command(args + ["-o", "plain.h5"], tmp)
+    if code != 1 or "FAILED" not in err:
+        fail("test bug: the plain run with K = 1.9 did not fail (exit %d): %s" % (code, err))
+    code, out, err_mpi = command(args + ["-o", "np3.h5"], tmp, ranks=3)
+    if code != 1:
+        fail("np 3: exit %d, expected 1: %s" % (code, err_mpi))
+    lines = [l for l in (out + err_mpi).splitlines() if "FAILED" in l]
+    if lines != [l for l in err.splitlines() if "FAILED" in l]:
+        fail("np 3: the failure message %s, the plain run's %s (once, the same)" % (lines, err))
+    a, _ = snapshots(os.path.join(tmp, "plain.h5"))
+    b, _ = snapshots(os.path.join(tmp, "np3.h5"))
+    if sorted(a) != sorted(b) or any(not same(a[k][n], b[k][n]) for k in a for n in a[k]):
+        fail("np 3: the snapshots of the failed run are not the plain run's")
+    print("np 3: %s; %d snapshots bitwise the plain run's" % (lines, len(a)))
+
+
 def test_refused_np2(tmp):
     case = os.path.join(SRC, "cases", "shock_tube_2d.toml")
     code, _, err = command(["run", case, "-q", "-o", "first.h5", "--set", "output.times=[0.002]"], tmp)
@@ -119,26 +259,27 @@ def test_refused_np2(tmp):
         fail("plain run for the restart file: exit %d: %s" % (code, err))
     before = sorted(os.listdir(tmp))
     commands = {
-        "run": ["run", case, "-o", "np2.h5"],
-        "run --restart": ["run", case, "-o", "np2.h5", "--restart", "first.h5"],
-        "compare": ["compare", "first.h5"],
-        "bench rhs": ["bench", "rhs", "--dims", "1"],
-        "--version": ["--version"],
+        "compare": (["compare", "first.h5"], 2, "only `sphark run` is domain-decomposed"),
+        "bench rhs": (["bench", "rhs", "--dims", "1"], 2, "only `sphark run` is domain-decomposed"),
+        "--version": (["--version"], 2, "only `sphark run` is domain-decomposed"),
+        "run --restart": (["run", case, "-o", "np2.h5", "--restart", "first.h5"], 2, "restart on more than one rank"),
+        "run wall_morris_2d": (["run", os.path.join(SRC, "cases", "wall_morris_2d.toml"), "-o", "np2.h5"], 2,
+                               "free and periodic sides only so far"),
+        "run -o /nonexistent/x.h5": (["run", case, "-o", "/nonexistent/dir/x.h5"], 3, "does not exist"),
     }
-    for label, args in commands.items():
+    for label, (args, status, text_expected) in commands.items():
         code, out, err = command(args, tmp, ranks=2, timeout=60)
         text = out + err
-        if code != 2:
-            fail("%s on 2 ranks: exit %d, expected 2: %s" % (label, code, text))
-        n = text.count("need domain decomposition")
+        if code != status:
+            fail("%s on 2 ranks: exit %d, expected %d: %s" % (label, code, status, text))
+        n = text.count(text_expected)
         if n != 1:
-            fail("%s on 2 ranks: the refusal printed %d times, expected once (by rank 0): %s" % (label, n, text))
-        if "launched on 2 MPI ranks" not in text or "issue 13" not in text:
-            fail("%s on 2 ranks: the message does not say what and why: %s" % (label, text))
+            fail("%s on 2 ranks: %r printed %d times, expected once (by rank 0): %s" % (label, text_expected, n, text))
+        if "issue 13" not in text and status == 2:
+            fail("%s on 2 ranks: the message does not say what is missing (issue 13): %s" % (label, text))
         if sorted(os.listdir(tmp)) != before:
             fail("%s on 2 ranks wrote %s" % (label, sorted(set(os.listdir(tmp)) - set(before))))
-        print("%s on 2 ranks: exit 2, one message" % label)
-    print(err.strip())
+        print("%s on 2 ranks: exit %d, one message" % (label, status))
 
 
 if __name__ == "__main__":
@@ -147,4 +288,7 @@ if __name__ == "__main__":
     for c in CASES:
         for m in METHODS:
             tests["test_bitwise_%s_%s" % (c, m)] = (lambda c, m: lambda tmp: bitwise_test(tmp, c, m))(c, m)
+    for c in DECOMPOSED:
+        for m in ("rk2", "arkode_fixed"):
+            tests["test_decomposed_%s_%s" % (c, m)] = (lambda c, m: lambda tmp: decomposed_bitwise_test(tmp, c, m))(c, m)
     base.main(tests, "sphark-mpi-")

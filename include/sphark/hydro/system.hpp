@@ -32,6 +32,7 @@
 #include "sphark/external_force.hpp"
 #include "sphark/integrate/ode_system.hpp"
 #include "sphark/kernels/kernels.hpp"
+#include "sphark/parallel/communicator.hpp"
 #include "sphark/scene.hpp"
 #include "sphark/state.hpp"
 
@@ -103,6 +104,10 @@ namespace boundary {
 class Boundary;
 struct ParticleRecord;
 }  // namespace boundary
+namespace parallel {
+class Domain;
+struct LocalParticles;
+}  // namespace parallel
 
 // The particle set of a system with boundaries beyond the fields of the state — what a restart
 // needs to continue it (docs/restart-and-failures.md): every state particle's mass, id, kind
@@ -177,7 +182,26 @@ class SphSystem final : public OdeSystem {
   RhsTimings timings() const;
   void reset_timings();
 
+  // Domain decomposition over the ranks of `comm` (issue 13; src/parallel/domain.hpp): keeps
+  // this rank's share of the particles of `y` — the whole set-up's state, the same on every
+  // rank — and returns its state; the Rhs then exchanges halo copies with the other ranks, and
+  // its step limits are global. A gas-only system of the paper's scheme (std::invalid_argument
+  // otherwise: boundary particles, the modern scheme). Collective, like everything below.
+  std::vector<double> distribute(const parallel::Communicator& comm, std::span<const double> y);
+  bool distributed() const { return domain_ != nullptr; }
+  const parallel::Domain* domain() const { return domain_.get(); }
+  // Between steps: each particle to the rank that owns its position now. This rank's new state,
+  // or nothing when no particle changed rank (the same on every rank).
+  std::optional<std::vector<double>> migrate(std::span<const double> y);
+  // Every rank's particles on rank 0, in id order: their constants and state (a gas-only
+  // system's layout); empty on the other ranks.
+  std::pair<ParticleConstants, std::vector<double>> gather(std::span<const double> y) const;
+
  private:
+  int evaluate_distributed(double t, const double* y, double* ydot);
+  parallel::LocalParticles local_particles(const double* y) const;
+  std::vector<double> adopt(const parallel::LocalParticles& p);
+
   void rebuild(const std::vector<boundary::ParticleRecord>& ps);
   std::string side_name(std::size_t b) const;
   void update_limit_mask();
@@ -199,6 +223,8 @@ class SphSystem final : public OdeSystem {
   std::int64_t next_id_ = 0;
   int threads_ = 0;
   double other_seconds_ = 0.0;
+  std::unique_ptr<parallel::Domain> domain_;       // null: this process holds every particle
+  std::vector<double> d_position_, d_velocity_, d_density_, d_energy_;  // the distributed Rhs's
 };
 
 // A system of gas particles only (tests, benchmarks, set-up); throws std::invalid_argument for

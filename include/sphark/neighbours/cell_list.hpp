@@ -80,6 +80,29 @@ class CellList {
     }
   }
 
+  // The extent a grid is made for: the bounding box of the particles and their count.
+  struct Extent {
+    std::array<double, D> lo, hi;
+    std::size_t n = 0;
+  };
+  // A domain-decomposed run (src/parallel/domain.hpp): every rank builds from its own particles
+  // and the halo copies it received, but on the grid of the whole problem (the bounding box and
+  // count of all ranks' particles), so that cells, layers and slabs — and with them the order of
+  // every sum — are the serial run's. Null: the grid of the particles given to build().
+  void set_extent(const Extent* e) {
+    has_extent_ = e != nullptr;
+    if (e) extent_ = *e;
+  }
+  // The grid for `e` without building (the cell coordinates below then refer to it).
+  void plan(const Extent& e) { grid_from(e.lo, e.hi, e.n); }
+  // The cell coordinate along axis d of a position's component x on the current grid (clamped
+  // to the grid, wrapped on a periodic axis), as build() assigns it.
+  std::size_t cell_coordinate(int d, double x) const {
+    const double f = (wrap(d, x) - lo_[d]) / size_[d];
+    return static_cast<std::size_t>(std::clamp(f, 0.0, double(cells_[d] - 1)));
+  }
+  bool periodic(int d) const { return periodic_[d]; }
+
   // Positions: n points, particle-major with stride D. The per-particle passes run on
   // `threads` threads (the result does not depend on it: the counting sort is stable and its
   // parallel form places every particle where the serial one would).
@@ -117,9 +140,7 @@ class CellList {
         // (x − lo)/size is ≥ 0 up to rounding: clamped to the grid (which also guards rounding
         // at the upper edge, x − lo == L·(1 − ε)), then truncated — floor for values ≥ 0, and
         // no libm call in baseline x86-64 code, which has no rounding instruction.
-        const double f = (wrap(d, x[d]) - lo_[d]) / size_[d];
-        const auto ci = static_cast<std::size_t>(std::clamp(f, 0.0, double(cells_[d] - 1)));
-        c += ci * stride_phys[d];
+        c += cell_coordinate(d, x[d]) * stride_phys[d];
       }
       return static_cast<std::uint32_t>(c);
     };
@@ -259,6 +280,10 @@ class CellList {
   // Grid geometry for this build: periodic axes fixed at configure(), the others span the
   // bounding box of the particles with cells of the kernel support (enlarged if memory demands).
   void grid_for(const double* pos_a, std::size_t n_a, const double* pos, std::size_t n_b, int nt) {
+    if (has_extent_) {
+      grid_from(extent_.lo, extent_.hi, extent_.n);
+      return;
+    }
     const std::size_t n = n_a + n_b;
     std::array<double, D> bb_lo, bb_hi;
     double mn[D], mx[D];  // one parallel pass for all axes (min/max: order-independent)
@@ -281,6 +306,10 @@ class CellList {
       bb_lo[d] = mn[d];
       bb_hi[d] = mx[d];
     }
+    grid_from(bb_lo, bb_hi, n);
+  }
+
+  void grid_from(const std::array<double, D>& bb_lo, const std::array<double, D>& bb_hi, std::size_t n) {
     double periodic_cells = 1.0;
     for (int d = 0; d < D; ++d)
       if (periodic_[d]) periodic_cells *= cells_[d];
@@ -316,6 +345,8 @@ class CellList {
   std::array<int, D> perm_{};  // numbering axis a (0 fastest) is physical axis perm_[a]
   double support_ = 0.0;
   std::size_t n_ = 0;
+  bool has_extent_ = false;
+  Extent extent_{};
   std::vector<std::uint32_t> start_, fill_, cell_of_, order_;
   std::array<std::vector<double>, D> coord_;
 };

@@ -7,8 +7,8 @@
 //   const auto comm = parallel::Communicator::world();
 //   const double dt = comm.min(local_dt);          // the same value on every rank
 //
-// Runs on more than one rank need domain decomposition, not implemented yet: the command refuses
-// them (src/cli/main.cpp).
+// Runs on more than one rank: `sphark run` and Simulation decompose the particles
+// (src/parallel/domain.hpp); the other commands refuse them (src/cli/main.cpp).
 #pragma once
 
 #include <span>
@@ -46,6 +46,8 @@ class Communicator {
   // sum of the concatenated values once there are several ranks (DESIGN.md "Under MPI").
   double sum(double local) const;
   long long sum(long long local) const;
+  // Element by element, in rank order likewise: `values` become the sums (same size on every rank).
+  void sum(std::span<double> values) const;
 
   // Rank `root`'s values on every rank (the span's size must be the same on all of them).
   void broadcast(std::span<double> values, int root = 0) const;
@@ -65,8 +67,8 @@ class Communicator {
   int size_ = 1;
 };
 
-// Until domain decomposition lands (issue 13), a run is one rank: each of P ranks would otherwise
-// run the whole problem and write the same file. The one text of that refusal, for `size` ranks.
+// `sphark run` is domain-decomposed (issue 13); the other commands and functions that are not
+// would each run the whole problem on every rank. The one text of their refusal, for `size` ranks.
 std::string more_than_one_rank_message(int size);
 // Throws std::invalid_argument with that text when `comm` has more than one rank.
 void require_one_rank(const Communicator& comm);

@@ -1,0 +1,407 @@
+// Domain decomposition (src/parallel/domain.hpp).
+#include "domain.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <climits>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <numeric>
+#include <stdexcept>
+
+namespace sphark::parallel {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// A rank holding more particles than this times the mean moves the cuts (issue 13: within 10%).
+constexpr double imbalance_limit = 1.10;
+constexpr int recut_interval = 10;
+
+// One particle as it travels between ranks: D positions, D velocities, ρ, E, m, and the id's
+// bits in a double.
+std::size_t record_size(int D) { return 2 * std::size_t(D) + 4; }
+
+void pack(const LocalParticles& p, std::size_t i, int D, std::vector<double>& out) {
+  for (int d = 0; d < D; ++d) out.push_back(p.position[i * D + d]);
+  for (int d = 0; d < D; ++d) out.push_back(p.velocity[i * D + d]);
+  out.push_back(p.density[i]);
+  out.push_back(p.energy[i]);
+  out.push_back(p.mass[i]);
+  double bits;
+  std::memcpy(&bits, &p.id[i], sizeof bits);
+  out.push_back(bits);
+}
+
+void append(const double* r, int D, LocalParticles& p) {
+  for (int d = 0; d < D; ++d) p.position.push_back(r[d]);
+  for (int d = 0; d < D; ++d) p.velocity.push_back(r[D + d]);
+  p.density.push_back(r[2 * D]);
+  p.energy.push_back(r[2 * D + 1]);
+  p.mass.push_back(r[2 * D + 2]);
+  std::int64_t id;
+  std::memcpy(&id, &r[2 * D + 3], sizeof id);
+  p.id.push_back(id);
+}
+
+void append(const LocalParticles& from, std::size_t i, int D, LocalParticles& p) {
+  for (int d = 0; d < D; ++d) p.position.push_back(from.position[i * D + d]);
+  for (int d = 0; d < D; ++d) p.velocity.push_back(from.velocity[i * D + d]);
+  p.density.push_back(from.density[i]);
+  p.energy.push_back(from.energy[i]);
+  p.mass.push_back(from.mass[i]);
+  p.id.push_back(from.id[i]);
+}
+
+void reserve(LocalParticles& p, std::size_t n, int D) {
+  p.position.reserve(n * D);
+  p.velocity.reserve(n * D);
+  p.density.reserve(n);
+  p.energy.reserve(n);
+  p.mass.reserve(n);
+  p.id.reserve(n);
+}
+
+// The records of `buffer` as particles in id order.
+LocalParticles sorted_records(const std::vector<double>& buffer, int D) {
+  const std::size_t rs = record_size(D), n = buffer.size() / rs;
+  std::vector<std::int64_t> ids(n);
+  for (std::size_t k = 0; k < n; ++k) std::memcpy(&ids[k], &buffer[k * rs + 2 * D + 3], sizeof(std::int64_t));
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return ids[a] < ids[b]; });
+  LocalParticles p;
+  reserve(p, n, D);
+  for (std::size_t k : order) append(&buffer[k * rs], D, p);
+  return p;
+}
+
+// a and b (each in id order, no id in both) merged in id order; from_a[k]: the index in a of
+// merged particle k, or −1.
+LocalParticles merge(const LocalParticles& a, const LocalParticles& b, int D, std::vector<std::int64_t>* from_a) {
+  LocalParticles m;
+  reserve(m, a.size() + b.size(), D);
+  if (from_a) from_a->clear();
+  std::size_t i = 0, j = 0;
+  while (i < a.size() || j < b.size()) {
+    const bool take_a = j == b.size() || (i < a.size() && a.id[i] < b.id[j]);
+    if (take_a) {
+      append(a, i, D, m);
+      if (from_a) from_a->push_back(static_cast<std::int64_t>(i));
+      ++i;
+    } else {
+      append(b, j, D, m);
+      if (from_a) from_a->push_back(-1);
+      ++j;
+    }
+  }
+  return m;
+}
+
+bool in_id_order(const LocalParticles& p) {
+  for (std::size_t i = 1; i < p.size(); ++i)
+    if (!(p.id[i - 1] < p.id[i])) return false;
+  return true;
+}
+
+}  // namespace
+
+#ifdef SPHARK_HAVE_MPI
+
+namespace {
+
+int as_count(std::size_t n) {
+  if (n > static_cast<std::size_t>(INT_MAX))
+    throw std::length_error("domain decomposition: more than 2^31 values in one message (run on more ranks)");
+  return static_cast<int>(n);
+}
+
+// Every rank's send[q] to rank q; what this rank received, concatenated in rank order.
+std::vector<double> all_to_all(const Communicator& comm, const std::vector<std::vector<double>>& send,
+                               long long& bytes_sent) {
+  const int P = comm.size();
+  std::vector<int> scount(P), rcount(P), sdispl(P + 1, 0), rdispl(P + 1, 0);
+  for (int q = 0; q < P; ++q) {
+    scount[q] = as_count(send[q].size());
+    sdispl[q + 1] = sdispl[q] + scount[q];
+    bytes_sent += static_cast<long long>(send[q].size() * sizeof(double));
+  }
+  MPI_Alltoall(scount.data(), 1, MPI_INT, rcount.data(), 1, MPI_INT, comm.mpi_comm());
+  for (int q = 0; q < P; ++q) rdispl[q + 1] = rdispl[q] + rcount[q];
+  std::vector<double> sbuf(static_cast<std::size_t>(sdispl[P])), rbuf(static_cast<std::size_t>(rdispl[P]));
+  for (int q = 0; q < P; ++q) std::copy(send[q].begin(), send[q].end(), sbuf.begin() + sdispl[q]);
+  MPI_Alltoallv(sbuf.data(), scount.data(), sdispl.data(), MPI_DOUBLE, rbuf.data(), rcount.data(), rdispl.data(),
+                MPI_DOUBLE, comm.mpi_comm());
+  return rbuf;
+}
+
+}  // namespace
+
+Domain::Domain(Communicator comm, int dimension, std::array<bool, 3> wraps, std::array<double, 3> domain_min,
+               std::array<double, 3> domain_max, double support)
+    : comm_(comm), dimension_(dimension), wraps_(wraps), lo_(domain_min), hi_(domain_max), support_(support) {
+  if (!comm_.is_mpi()) throw std::invalid_argument("Domain: an MPI communicator is needed");
+  if (dimension < 1 || dimension > 3) throw std::invalid_argument("Domain: dimension must be 1, 2 or 3");
+  // Slabs across the longest axis of the domain: the most room for cuts, the fewest halo copies.
+  for (int d = 1; d < dimension; ++d)
+    if (hi_[d] - lo_[d] > hi_[axis_] - lo_[axis_]) axis_ = d;
+  // The Rhs's grid (src/hydro/pair_traversal.hpp configures its own the same way).
+  if (dimension == 1) grid1_.configure(wraps_, lo_, hi_, support_);
+  if (dimension == 2) grid2_.configure(wraps_, lo_, hi_, support_);
+  if (dimension == 3) grid3_.configure(std::array<bool, 3>(wraps_), lo_, hi_, support_);
+}
+
+int Domain::owner(double x) const {
+  if (wraps_[axis_]) {
+    const double L = hi_[axis_] - lo_[axis_];
+    x -= L * std::floor((x - lo_[axis_]) / L);
+  }
+  // cuts_[q] <= x < cuts_[q + 1]; cuts_[0] = −inf, cuts_[P] = +inf.
+  const auto it = std::upper_bound(cuts_.begin() + 1, cuts_.end() - 1, x);
+  return static_cast<int>(it - (cuts_.begin() + 1));
+}
+
+// Cuts at the count quantiles of the coordinates (along axis_, wrapped); ties go up, so a
+// lattice column stays on one rank.
+void Domain::cut(std::vector<double> xs) {
+  const int P = comm_.size();
+  if (wraps_[axis_]) {
+    const double L = hi_[axis_] - lo_[axis_];
+    for (double& x : xs) x -= L * std::floor((x - lo_[axis_]) / L);
+  }
+  std::sort(xs.begin(), xs.end());
+  cuts_.assign(static_cast<std::size_t>(P) + 1, 0.0);
+  cuts_.front() = -std::numeric_limits<double>::infinity();
+  cuts_.back() = std::numeric_limits<double>::infinity();
+  const std::size_t n = xs.size();
+  for (int q = 1; q < P; ++q) {
+    const std::size_t k = n * static_cast<std::size_t>(q) / static_cast<std::size_t>(P);
+    cuts_[q] = n == 0 ? 0.0 : k == 0 ? xs.front() : 0.5 * (xs[k - 1] + xs[k]);
+    cuts_[q] = std::max(cuts_[q], cuts_[q - 1]);
+  }
+}
+
+LocalParticles Domain::decompose(const LocalParticles& all) {
+  if (!in_id_order(all)) throw std::invalid_argument("Domain::decompose: the particles are not in id order");
+  const int D = dimension_;
+  std::vector<double> xs(all.size());
+  for (std::size_t i = 0; i < all.size(); ++i) xs[i] = all.position[i * D + axis_];
+  cut(xs);
+  LocalParticles mine;
+  for (std::size_t i = 0; i < all.size(); ++i)
+    if (owner(all.position[i * D + axis_]) == comm_.rank()) append(all, i, D, mine);
+  return mine;
+}
+
+template <int D>
+void Domain::halo_ranges(const LocalParticles& own, Combined& c, std::vector<long long>& send_to) {
+  CellList<D>* g;
+  if constexpr (D == 1) g = &grid1_;
+  else if constexpr (D == 2) g = &grid2_;
+  else g = &grid3_;
+  CellList<D>& grid = *g;
+  typename CellList<D>::Extent e;
+  for (int d = 0; d < D; ++d) {
+    e.lo[d] = c.extent_lo[d];
+    e.hi[d] = c.extent_hi[d];
+  }
+  e.n = c.extent_n;
+  grid.plan(e);
+  const long long na = grid.cells()[axis_];
+  const bool periodic = grid.periodic(axis_);
+  // The cells along the axis that hold this rank's particles, then every rank's.
+  const std::size_t n = own.size();
+  std::vector<long long> cell(n);
+  long long range[2] = {LLONG_MAX, LLONG_MIN};
+  for (std::size_t i = 0; i < n; ++i) {
+    cell[i] = static_cast<long long>(grid.cell_coordinate(axis_, own.position[i * D + axis_]));
+    range[0] = std::min(range[0], cell[i]);
+    range[1] = std::max(range[1], cell[i]);
+  }
+  const int P = comm_.size();
+  std::vector<long long> ranges(2 * static_cast<std::size_t>(P));
+  MPI_Allgather(range, 2, MPI_LONG_LONG, ranges.data(), 2, MPI_LONG_LONG, comm_.mpi_comm());
+  // Rank q needs a copy of every particle in a cell next to, or in, a cell holding one of its
+  // own: along the axis, cells [first − 1, last + 1] (modulo the count on a periodic axis).
+  send_to.assign(n * static_cast<std::size_t>(P), 0);
+  for (int q = 0; q < P; ++q) {
+    if (q == comm_.rank() || ranges[2 * q] > ranges[2 * q + 1]) continue;  // itself, or no particles
+    const long long first = ranges[2 * q] - 1, last = ranges[2 * q + 1] + 1;
+    for (std::size_t i = 0; i < n; ++i) {
+      bool in;
+      if (periodic)
+        in = last - first + 1 >= na || ((cell[i] - first) % na + na) % na <= last - first;
+      else
+        in = cell[i] >= first && cell[i] <= last;
+      send_to[i * static_cast<std::size_t>(P) + q] = in;
+    }
+  }
+}
+
+const Domain::Combined& Domain::exchange(const LocalParticles& own) {
+  const auto t0 = Clock::now();
+  const int D = dimension_, P = comm_.size();
+  Combined& c = combined_;
+  // The grid of all ranks' particles: their bounding box (min and max are exact: the serial
+  // run's bits) and their count.
+  std::vector<double> box(2 * static_cast<std::size_t>(D), std::numeric_limits<double>::infinity());
+  for (std::size_t i = 0; i < own.size(); ++i)
+    for (int d = 0; d < D; ++d) {
+      box[d] = std::min(box[d], own.position[i * D + d]);
+      box[D + d] = std::min(box[D + d], -own.position[i * D + d]);
+    }
+  MPI_Allreduce(MPI_IN_PLACE, box.data(), 2 * D, MPI_DOUBLE, MPI_MIN, comm_.mpi_comm());
+  long long n_all = static_cast<long long>(own.size());
+  MPI_Allreduce(MPI_IN_PLACE, &n_all, 1, MPI_LONG_LONG, MPI_SUM, comm_.mpi_comm());
+  for (int d = 0; d < D; ++d) {
+    c.extent_lo[d] = box[d];
+    c.extent_hi[d] = -box[D + d];
+  }
+  c.extent_n = static_cast<std::size_t>(n_all);
+
+  std::vector<long long> send_to;
+  if (D == 1) halo_ranges<1>(own, c, send_to);
+  if (D == 2) halo_ranges<2>(own, c, send_to);
+  if (D == 3) halo_ranges<3>(own, c, send_to);
+  std::vector<std::vector<double>> send(static_cast<std::size_t>(P));
+  for (std::size_t i = 0; i < own.size(); ++i)
+    for (int q = 0; q < P; ++q)
+      if (send_to[i * static_cast<std::size_t>(P) + q]) pack(own, i, D, send[q]);
+  const std::vector<double> received = all_to_all(comm_, send, stats_.bytes_sent);
+  const LocalParticles halo = sorted_records(received, D);
+  c.particles = merge(own, halo, D, &c.own_index);
+  c.limit_mask.assign(c.particles.size(), 0);
+  for (std::size_t k = 0; k < c.particles.size(); ++k) c.limit_mask[k] = c.own_index[k] >= 0 ? 3 : 0;  // limit_both
+  ++stats_.evaluations;
+  stats_.halo_particles += static_cast<long long>(halo.size());
+  stats_.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+  return c;
+}
+
+double Domain::imbalance(std::size_t local) const {
+  const int P = comm_.size();
+  std::vector<long long> counts(static_cast<std::size_t>(P));
+  long long mine = static_cast<long long>(local);
+  MPI_Allgather(&mine, 1, MPI_LONG_LONG, counts.data(), 1, MPI_LONG_LONG, comm_.mpi_comm());
+  const long long total = std::accumulate(counts.begin(), counts.end(), 0LL);
+  const long long most = *std::max_element(counts.begin(), counts.end());
+  return total > 0 ? double(most) * P / double(total) : 1.0;
+}
+
+std::optional<LocalParticles> Domain::migrate(const LocalParticles& own) {
+  const auto t0 = Clock::now();
+  const int D = dimension_, P = comm_.size(), me = comm_.rank();
+  // At most every recut_interval calls: a set-up the cuts cannot balance better (a lattice
+  // column wider than a rank's share) would otherwise gather every coordinate at every step.
+  const double ratio = imbalance(own.size());
+  bool recut = false;
+  if (ratio > imbalance_limit && ++calls_since_recut_ >= recut_interval) {
+    calls_since_recut_ = 0;
+    recut = true;
+    // New cuts from every particle's coordinate along the axis.
+    std::vector<double> mine(own.size());
+    for (std::size_t i = 0; i < own.size(); ++i) mine[i] = own.position[i * D + axis_];
+    std::vector<int> counts(static_cast<std::size_t>(P)), displs(static_cast<std::size_t>(P) + 1, 0);
+    int m = as_count(mine.size());
+    MPI_Allgather(&m, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_.mpi_comm());
+    for (int q = 0; q < P; ++q) displs[q + 1] = displs[q] + counts[q];
+    std::vector<double> all(static_cast<std::size_t>(displs[P]));
+    MPI_Allgatherv(mine.data(), m, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, comm_.mpi_comm());
+    cut(std::move(all));
+    ++stats_.rebalances;
+  }
+  // A particle may stay with a rank past its cut: the halo follows the cells its particles are
+  // in (exchange()), so the results do not depend on where a particle lives. Particles move
+  // when one is a kernel support past its rank's slab (or the cuts moved): rarely, because every
+  // move re-initialises the integrator (an adaptive one restarts its step-size history, CVODE
+  // its order).
+  long long far = recut ? 1 : 0, moving = 0;
+  for (std::size_t i = 0; i < own.size(); ++i) {
+    const double x = own.position[i * D + axis_];
+    if (owner(x) == me) continue;
+    ++moving;
+    if (owner(x - support_) != me && owner(x + support_) != me) ++far;
+  }
+  MPI_Allreduce(MPI_IN_PLACE, &far, 1, MPI_LONG_LONG, MPI_SUM, comm_.mpi_comm());
+  if (far == 0) {
+    stats_.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+    return std::nullopt;
+  }
+  std::vector<std::vector<double>> send(static_cast<std::size_t>(P));
+  LocalParticles stay;
+  reserve(stay, own.size(), D);
+  for (std::size_t i = 0; i < own.size(); ++i) {
+    const int q = owner(own.position[i * D + axis_]);
+    if (q == me) append(own, i, D, stay);
+    else pack(own, i, D, send[q]);
+  }
+  MPI_Allreduce(MPI_IN_PLACE, &moving, 1, MPI_LONG_LONG, MPI_SUM, comm_.mpi_comm());
+  long long bytes = 0;
+  const std::vector<double> received = all_to_all(comm_, send, bytes);
+  LocalParticles arrived = sorted_records(received, D);
+  LocalParticles next = merge(stay, arrived, D, nullptr);
+  ++stats_.migrations;
+  stats_.migrated_particles += moving;
+  stats_.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+  return next;
+}
+
+LocalParticles Domain::gather(const LocalParticles& own) const {
+  const int D = dimension_, P = comm_.size();
+  std::vector<double> mine;
+  mine.reserve(own.size() * record_size(D));
+  for (std::size_t i = 0; i < own.size(); ++i) pack(own, i, D, mine);
+  const int m = as_count(mine.size());
+  std::vector<int> counts(static_cast<std::size_t>(P)), displs(static_cast<std::size_t>(P) + 1, 0);
+  MPI_Gather(&m, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm_.mpi_comm());
+  for (int q = 0; q < P; ++q) displs[q + 1] = displs[q] + counts[q];
+  std::vector<double> all(comm_.is_root() ? static_cast<std::size_t>(displs[P]) : 0);
+  MPI_Gatherv(mine.data(), m, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, comm_.mpi_comm());
+  return comm_.is_root() ? sorted_records(all, D) : LocalParticles{};
+}
+
+int Domain::agree_failure(int flag, std::optional<RhsFailure>& failure) const {
+  const int P = comm_.size();
+  // Per rank: its flag and the id of its failing particle (LLONG_MAX − 1: none named).
+  long long mine[2] = {flag, flag == 0 ? LLONG_MAX : failure && failure->particle_id >= 0 ? failure->particle_id
+                                                                                           : LLONG_MAX - 1};
+  std::vector<long long> all(2 * static_cast<std::size_t>(P));
+  MPI_Allgather(mine, 2, MPI_LONG_LONG, all.data(), 2, MPI_LONG_LONG, comm_.mpi_comm());
+  int result = 0, from = -1;
+  for (int q = 0; q < P; ++q) {
+    const long long f = all[2 * q];
+    if (f == 0) continue;
+    if (f < 0 && result >= 0) result = -1;
+    if (f > 0 && result == 0) result = 1;
+    if (from < 0 || all[2 * q + 1] < all[2 * from + 1]) from = q;
+  }
+  if (result == 0) return 0;
+  std::string reason = failure ? failure->reason : std::string();
+  double time = failure ? failure->time : 0.0;
+  comm_.broadcast(reason, from);
+  comm_.broadcast(std::span<double>(&time, 1), from);
+  const long long id = all[2 * from + 1];
+  failure = RhsFailure{time, id >= LLONG_MAX - 1 ? -1 : static_cast<std::int64_t>(id), reason};
+  return result;
+}
+
+#else  // built without MPI: one rank, never decomposed
+
+Domain::Domain(Communicator, int, std::array<bool, 3>, std::array<double, 3>, std::array<double, 3>, double)
+    : dimension_(0), wraps_{}, lo_{}, hi_{}, support_(0.0) {
+  throw std::invalid_argument("Domain: this sphark is built without MPI");
+}
+int Domain::owner(double) const { return 0; }
+void Domain::cut(std::vector<double>) {}
+LocalParticles Domain::decompose(const LocalParticles& all) { return all; }
+const Domain::Combined& Domain::exchange(const LocalParticles&) { return combined_; }
+std::optional<LocalParticles> Domain::migrate(const LocalParticles&) { return std::nullopt; }
+LocalParticles Domain::gather(const LocalParticles& own) const { return own; }
+int Domain::agree_failure(int flag, std::optional<RhsFailure>&) const { return flag; }
+double Domain::imbalance(std::size_t) const { return 1.0; }
+
+#endif
+
+}  // namespace sphark::parallel

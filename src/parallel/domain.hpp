@@ -1,0 +1,120 @@
+// Domain decomposition (issue 13, step 2; internal to the library): which rank owns which
+// particles, the halo copies the Rhs needs from the other ranks, the migration of particles
+// between steps, and the gathering of a snapshot on rank 0.
+//
+// Ownership: slabs along one axis (the domain's longest), rank q owning the particles whose
+// coordinate x_a (wrapped on a periodic axis) lies in [cut_q, cut_q+1). The cuts balance the
+// particle count: set from the initial particles, moved again (at most every 10 steps) when a
+// rank holds more than 10% above the mean (the particles cross fixed cuts as they move).
+//
+// Bitwise the serial run. The serial Rhs visits the cells of one grid — spanning the bounding
+// box of all particles — in a fixed order, particles within a cell in the order of their state
+// index, and adds every contribution to a particle in that order (src/hydro/pair_traversal.hpp).
+// Each rank here evaluates the Rhs on its own particles merged with halo copies of every other
+// rank's particle in a cell next to (or in) a cell holding one of its own, ordered by id — the
+// serial state index of a gas-only scene, whose particle set never changes —, on the grid of
+// the whole problem (the global bounding box and count: CellList::set_extent). A particle it
+// owns then sees the same neighbours in the same cells in the same order, and its sums are the
+// serial ones bit for bit; the step limits of owned particles only (a halo copy's sums lack its
+// own neighbours) are reduced with a global minimum. The state stays in id order on every rank.
+//
+// Every function here is collective: every rank of the communicator calls it, in the same order.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "sphark/integrate/ode_system.hpp"
+#include "sphark/neighbours/cell_list.hpp"
+#include "sphark/parallel/communicator.hpp"
+
+namespace sphark::parallel {
+
+// The particles of one rank as the decomposition moves them: D positions and velocities per
+// particle, density, energy, mass and id, in id order.
+struct LocalParticles {
+  std::vector<double> position, velocity, density, energy, mass;
+  std::vector<std::int64_t> id;
+  std::size_t size() const { return id.size(); }
+};
+
+// What the halo exchange of the last Rhs moved (`sphark run -v`), summed over evaluations.
+struct ExchangeStats {
+  long long evaluations = 0;
+  long long halo_particles = 0;  // copies received by this rank
+  long long bytes_sent = 0;
+  long long migrations = 0, migrated_particles = 0, rebalances = 0;
+  double seconds = 0.0;  // in the exchange (packing, MPI, merging) and the Rhs's reductions
+};
+
+class Domain {
+ public:
+  // The decomposition of a scene's gas over `comm`'s ranks: dimension D, the axes the search
+  // wraps across, the domain box and the kernel support (the cell size of the Rhs's grid).
+  Domain(Communicator comm, int dimension, std::array<bool, 3> wraps, std::array<double, 3> domain_min,
+         std::array<double, 3> domain_max, double support);
+
+  const Communicator& communicator() const { return comm_; }
+  int axis() const { return axis_; }
+
+  // The initial cut of `all` — every particle, the same on every rank (the set-up is made on
+  // each) —: the particles this rank keeps, in id order.
+  LocalParticles decompose(const LocalParticles& all);
+
+  // The Rhs's particles on this rank: its own `own` (id order) merged by id with the halo copies
+  // of the other ranks' particles it needs; the grid extent of all ranks' particles.
+  struct Combined {
+    LocalParticles particles;
+    std::vector<std::int64_t> own_index;  // per combined particle: its index in `own`, or −1
+    std::vector<std::uint8_t> limit_mask;  // hydro::limit_both for own particles, 0 for copies
+    std::array<double, 3> extent_lo{}, extent_hi{};
+    std::size_t extent_n = 0;
+  };
+  const Combined& exchange(const LocalParticles& own);
+
+  // Between steps: when some particle is a kernel support past its rank's slab (or the counts
+  // are out of balance: the cuts move first), every particle to the rank that owns its position
+  // now. The new particles of this rank, or nothing when none moved (the same answer on every
+  // rank).
+  std::optional<LocalParticles> migrate(const LocalParticles& own);
+
+  // Every rank's particles on rank 0, in id order (the others get an empty set).
+  LocalParticles gather(const LocalParticles& own) const;
+
+  // The Rhs's agreement on a refused state: `flag` is this rank's (0, > 0 recoverable, < 0 not)
+  // and `failure` its reason. Returns the same flag on every rank (unrecoverable if any rank's
+  // is, else recoverable if any is, else 0); `failure` becomes, on every rank, that of the
+  // failing rank with the lowest particle id (ranks whose particles are all fine learn why).
+  int agree_failure(int flag, std::optional<RhsFailure>& failure) const;
+
+  const ExchangeStats& stats() const { return stats_; }
+  ExchangeStats& stats() { return stats_; }
+  // Particles per rank (`sphark run -v`): the largest over the mean.
+  double imbalance(std::size_t local) const;
+
+ private:
+  int owner(double x) const;
+  void cut(std::vector<double> coordinates);
+  template <int D>
+  void halo_ranges(const LocalParticles& own, Combined& c, std::vector<long long>& ranges);
+
+  Communicator comm_;
+  int dimension_, axis_ = 0;
+  std::array<bool, 3> wraps_;
+  std::array<double, 3> lo_, hi_;
+  double support_;
+  std::vector<double> cuts_;  // size + 1 bounds along axis_
+  CellList<1> grid1_;
+  CellList<2> grid2_;
+  CellList<3> grid3_;
+  Combined combined_;
+  ExchangeStats stats_;
+  int calls_since_recut_ = 0;
+};
+
+}  // namespace sphark::parallel

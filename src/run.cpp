@@ -610,7 +610,8 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
   summary.counters = sim.integrator().counters();
   summary.final = sim.totals();
   summary.wall_seconds = std::chrono::duration<double>(Clock::now() - wall0).count();
-  const double imbalance = many ? system.domain()->imbalance(system.particle_count()) : 1.0;
+  const double imbalance = many ? system.domain()->imbalance(double(system.particle_count())) : 1.0;
+  const double work_imbalance = many ? system.domain()->imbalance(system.domain()->stats().work_seconds) : 1.0;
   // --quiet silences progress and the summary, never an error.
   if (!log && opt.log && root && summary.failed) *opt.log << "sphark: FAILED: " << summary.error << "\n";
   if (log) {
@@ -638,9 +639,10 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
         const double per = x.evaluations > 0 ? 1.0 / double(x.evaluations) : 0.0;
         *log << "sphark: ranks (rank 0's figures): halo copies received " << double(x.halo_particles) * per
              << " and bytes sent " << double(x.bytes_sent) * per << " per Rhs evaluation; " << x.seconds
-             << " s in the halo exchange and the migration; " << x.migrated_particles
-             << " particles migrated in " << x.migrations << " steps, " << x.rebalances
-             << " re-balancings; particles per rank at the end: the largest " << imbalance << " x the mean\n";
+             << " s in the halo exchange and the migration (with the waits for the other ranks), " << x.work_seconds
+             << " s of Rhs work; " << x.migrated_particles << " particles migrated in " << x.migrations << " steps, "
+             << x.rebalances << " re-balancings; the largest rank's Rhs work " << work_imbalance
+             << " x the mean, its particles at the end " << imbalance << " x the mean\n";
       }
     }
   }

@@ -261,6 +261,7 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
   const auto t0 = Clock::now();
   if (const int flag = domain_->agree_failure(check_state(t, y), failure_); flag != 0) return flag;
   const parallel::Domain::Combined& c = domain_->exchange(local_particles(y));
+  const auto t_work = Clock::now();
   const parallel::LocalParticles& p = c.particles;
   const std::size_t m = p.size();
   const int D = params_.dimension;
@@ -292,18 +293,15 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
     failure_ = RhsFailure{t, -1, e.what()};
     flag = -1;
   }
+  domain_->add_work(std::chrono::duration<double>(Clock::now() - t_work).count());
   if ((flag = domain_->agree_failure(flag, failure_)) != 0) return flag;
   const StateView dv(ydot, layout_);
-  for (std::size_t k = 0; k < m; ++k) {
-    const std::int64_t i = c.own_index[k];
-    if (i < 0) continue;
-    const auto j = static_cast<std::size_t>(i);
-    for (int d = 0; d < D; ++d) {
-      dv.x(j, d) = d_position_[k * D + d];
-      dv.u(j, d) = d_velocity_[k * D + d];
-    }
-    dv.rho(j) = d_density_[k];
-    dv.e(j) = d_energy_[k];
+  for (const auto& run : c.own_runs) {
+    const std::size_t k = run.begin, j = run.own_begin, e = run.begin + run.count;
+    std::copy(d_position_.begin() + k * D, d_position_.begin() + e * D, dv.positions().begin() + j * D);
+    std::copy(d_velocity_.begin() + k * D, d_velocity_.begin() + e * D, dv.velocities().begin() + j * D);
+    std::copy(d_density_.begin() + k, d_density_.begin() + e, dv.densities().begin() + j);
+    std::copy(d_energy_.begin() + k, d_energy_.begin() + e, dv.energies().begin() + j);
   }
   // (22)–(24) over every rank's particles: minima, exact in any order.
   limits_ = StepLimits{domain_->communicator().min(out.limits.force_dt), domain_->communicator().min(out.limits.signal_dt)};
@@ -313,17 +311,10 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
   return 0;
 }
 
-parallel::LocalParticles SphSystem::local_particles(const double* y) const {
+parallel::ParticleView SphSystem::local_particles(const double* y) const {
   const ConstStateView v(y, layout_);
-  parallel::LocalParticles p;
-  const auto pos = v.positions(), vel = v.velocities();
-  p.position.assign(pos.begin(), pos.end());
-  p.velocity.assign(vel.begin(), vel.end());
-  p.density.assign(v.densities().begin(), v.densities().end());
-  p.energy.assign(v.energies().begin(), v.energies().end());
-  p.mass = particles_.mass;
-  p.id = particles_.id;
-  return p;
+  return parallel::ParticleView{v.positions().data(), v.velocities().data(), v.densities().data(),
+                                v.energies().data(),  particles_.mass.data(), particles_.id.data(), layout_.n};
 }
 
 // This rank's particles become `p`; returns their state.
@@ -361,7 +352,8 @@ std::optional<std::vector<double>> SphSystem::migrate(std::span<const double> y)
 }
 
 std::pair<ParticleConstants, std::vector<double>> SphSystem::gather(std::span<const double> y) const {
-  const parallel::LocalParticles all = domain_ ? domain_->gather(local_particles(y.data())) : local_particles(y.data());
+  const parallel::LocalParticles all = domain_ ? domain_->gather(local_particles(y.data()))
+                                               : parallel::to_particles(local_particles(y.data()), params_.dimension);
   return {ParticleConstants{all.mass, all.id}, state_of(all, params_.dimension)};
 }
 

@@ -18,13 +18,14 @@ using Clock = std::chrono::steady_clock;
 
 // A rank holding more particles than this times the mean moves the cuts (issue 13: within 10%).
 constexpr double imbalance_limit = 1.10;
+// Steps between looks at the balance: enough Rhs evaluations for a measured time (~10 ms here).
 constexpr int recut_interval = 10;
 
 // One particle as it travels between ranks: D positions, D velocities, ρ, E, m, and the id's
 // bits in a double.
 std::size_t record_size(int D) { return 2 * std::size_t(D) + 4; }
 
-void pack(const LocalParticles& p, std::size_t i, int D, std::vector<double>& out) {
+void pack(const ParticleView& p, std::size_t i, int D, std::vector<double>& out) {
   for (int d = 0; d < D; ++d) out.push_back(p.position[i * D + d]);
   for (int d = 0; d < D; ++d) out.push_back(p.velocity[i * D + d]);
   out.push_back(p.density[i]);
@@ -46,7 +47,7 @@ void append(const double* r, int D, LocalParticles& p) {
   p.id.push_back(id);
 }
 
-void append(const LocalParticles& from, std::size_t i, int D, LocalParticles& p) {
+void append(const ParticleView& from, std::size_t i, int D, LocalParticles& p) {
   for (int d = 0; d < D; ++d) p.position.push_back(from.position[i * D + d]);
   for (int d = 0; d < D; ++d) p.velocity.push_back(from.velocity[i * D + d]);
   p.density.push_back(from.density[i]);
@@ -78,35 +79,70 @@ LocalParticles sorted_records(const std::vector<double>& buffer, int D) {
   return p;
 }
 
-// a and b (each in id order, no id in both) merged in id order; from_a[k]: the index in a of
-// merged particle k, or −1.
-LocalParticles merge(const LocalParticles& a, const LocalParticles& b, int D, std::vector<std::int64_t>* from_a) {
-  LocalParticles m;
-  reserve(m, a.size() + b.size(), D);
-  if (from_a) from_a->clear();
-  std::size_t i = 0, j = 0;
-  while (i < a.size() || j < b.size()) {
-    const bool take_a = j == b.size() || (i < a.size() && a.id[i] < b.id[j]);
-    if (take_a) {
-      append(a, i, D, m);
-      if (from_a) from_a->push_back(static_cast<std::int64_t>(i));
-      ++i;
-    } else {
-      append(b, j, D, m);
-      if (from_a) from_a->push_back(-1);
-      ++j;
+// `own` (id order) and `halo` (id order, no id in both; the Rhs's halo copies: few) merged into
+// c.particles in id order, as runs of own particles between copies, each run copied whole, into
+// storage kept from call to call (no allocation per evaluation); c.own_runs says where each run
+// went (the Rhs copies the derivatives back by run).
+void merge_blocks(const ParticleView& own, const LocalParticles& halo, int D, Domain::Combined& c) {
+  LocalParticles& m = c.particles;
+  const std::size_t n = own.n + halo.size();
+  m.position.resize(n * D);
+  m.velocity.resize(n * D);
+  m.density.resize(n);
+  m.energy.resize(n);
+  m.mass.resize(n);
+  m.id.resize(n);
+  c.own_runs.clear();
+  c.limit_mask.assign(n, 0);
+  std::size_t i = 0, k = 0;  // next own particle, next merged slot
+  for (std::size_t j = 0; j <= halo.size(); ++j) {
+    // Own particles before halo copy j (all that are left after the last).
+    const std::size_t end = j < halo.size() ? static_cast<std::size_t>(std::lower_bound(own.id + i, own.id + own.n, halo.id[j]) - own.id) : own.n;
+    if (end > i) {
+      const std::size_t len = end - i;
+      std::copy(own.position + i * D, own.position + end * D, m.position.begin() + k * D);
+      std::copy(own.velocity + i * D, own.velocity + end * D, m.velocity.begin() + k * D);
+      std::copy(own.density + i, own.density + end, m.density.begin() + k);
+      std::copy(own.energy + i, own.energy + end, m.energy.begin() + k);
+      std::copy(own.mass + i, own.mass + end, m.mass.begin() + k);
+      std::copy(own.id + i, own.id + end, m.id.begin() + k);
+      std::fill(c.limit_mask.begin() + k, c.limit_mask.begin() + k + len, std::uint8_t{3});  // limit_both
+      c.own_runs.push_back({k, i, len});
+      k += len;
+      i = end;
     }
+    if (j == halo.size()) break;
+    for (int d = 0; d < D; ++d) {
+      m.position[k * D + d] = halo.position[j * D + d];
+      m.velocity[k * D + d] = halo.velocity[j * D + d];
+    }
+    m.density[k] = halo.density[j];
+    m.energy[k] = halo.energy[j];
+    m.mass[k] = halo.mass[j];
+    m.id[k] = halo.id[j];
+    ++k;
   }
-  return m;
 }
 
-bool in_id_order(const LocalParticles& p) {
-  for (std::size_t i = 1; i < p.size(); ++i)
+bool in_id_order(const ParticleView& p) {
+  for (std::size_t i = 1; i < p.n; ++i)
     if (!(p.id[i - 1] < p.id[i])) return false;
   return true;
 }
 
 }  // namespace
+
+ParticleView ParticleView::of(const LocalParticles& p) {
+  return ParticleView{p.position.data(), p.velocity.data(), p.density.data(), p.energy.data(), p.mass.data(),
+                      p.id.data(), p.size()};
+}
+
+LocalParticles to_particles(const ParticleView& v, int D) {
+  LocalParticles p;
+  reserve(p, v.n, D);
+  for (std::size_t i = 0; i < v.n; ++i) append(v, i, D, p);
+  return p;
+}
 
 #ifdef SPHARK_HAVE_MPI
 
@@ -163,40 +199,49 @@ int Domain::owner(double x) const {
   return static_cast<int>(it - (cuts_.begin() + 1));
 }
 
-// Cuts at the count quantiles of the coordinates (along axis_, wrapped); ties go up, so a
-// lattice column stays on one rank.
-void Domain::cut(std::vector<double> xs) {
+// Cuts at the weighted quantiles of the coordinates (along axis_, wrapped; weights empty: 1
+// each): rank q gets the particles whose cumulative weight, in order of the coordinate, lies in
+// [q W/P, (q + 1) W/P). Ties go up, so a lattice column stays on one rank.
+void Domain::cut(std::vector<double> xs, const std::vector<double>& weights) {
   const int P = comm_.size();
   if (wraps_[axis_]) {
     const double L = hi_[axis_] - lo_[axis_];
     for (double& x : xs) x -= L * std::floor((x - lo_[axis_]) / L);
   }
-  std::sort(xs.begin(), xs.end());
+  const std::size_t n = xs.size();
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return xs[a] < xs[b]; });
+  auto w = [&](std::size_t k) { return weights.empty() ? 1.0 : weights[order[k]]; };
+  double total = 0.0;
+  for (std::size_t k = 0; k < n; ++k) total += w(k);
   cuts_.assign(static_cast<std::size_t>(P) + 1, 0.0);
   cuts_.front() = -std::numeric_limits<double>::infinity();
   cuts_.back() = std::numeric_limits<double>::infinity();
-  const std::size_t n = xs.size();
+  double acc = 0.0;
+  std::size_t k = 0;
   for (int q = 1; q < P; ++q) {
-    const std::size_t k = n * static_cast<std::size_t>(q) / static_cast<std::size_t>(P);
-    cuts_[q] = n == 0 ? 0.0 : k == 0 ? xs.front() : 0.5 * (xs[k - 1] + xs[k]);
+    const double target = total * double(q) / double(P);
+    while (k < n && acc + w(k) <= target) acc += w(k++);
+    cuts_[q] = n == 0 ? 0.0 : k == 0 ? xs[order[0]] : k == n ? xs[order[n - 1]] : 0.5 * (xs[order[k - 1]] + xs[order[k]]);
     cuts_[q] = std::max(cuts_[q], cuts_[q - 1]);
   }
 }
 
-LocalParticles Domain::decompose(const LocalParticles& all) {
+LocalParticles Domain::decompose(const ParticleView& all) {
   if (!in_id_order(all)) throw std::invalid_argument("Domain::decompose: the particles are not in id order");
   const int D = dimension_;
-  std::vector<double> xs(all.size());
-  for (std::size_t i = 0; i < all.size(); ++i) xs[i] = all.position[i * D + axis_];
-  cut(xs);
+  std::vector<double> xs(all.n);
+  for (std::size_t i = 0; i < all.n; ++i) xs[i] = all.position[i * D + axis_];
+  cut(xs, {});
   LocalParticles mine;
-  for (std::size_t i = 0; i < all.size(); ++i)
+  for (std::size_t i = 0; i < all.n; ++i)
     if (owner(all.position[i * D + axis_]) == comm_.rank()) append(all, i, D, mine);
   return mine;
 }
 
 template <int D>
-void Domain::halo_ranges(const LocalParticles& own, Combined& c, std::vector<long long>& send_to) {
+void Domain::halo_ranges(const ParticleView& own, const Combined& c, std::vector<std::vector<double>>& send) {
   CellList<D>* g;
   if constexpr (D == 1) g = &grid1_;
   else if constexpr (D == 2) g = &grid2_;
@@ -212,7 +257,7 @@ void Domain::halo_ranges(const LocalParticles& own, Combined& c, std::vector<lon
   const long long na = grid.cells()[axis_];
   const bool periodic = grid.periodic(axis_);
   // The cells along the axis that hold this rank's particles, then every rank's.
-  const std::size_t n = own.size();
+  const std::size_t n = own.n;
   std::vector<long long> cell(n);
   long long range[2] = {LLONG_MAX, LLONG_MIN};
   for (std::size_t i = 0; i < n; ++i) {
@@ -225,92 +270,106 @@ void Domain::halo_ranges(const LocalParticles& own, Combined& c, std::vector<lon
   MPI_Allgather(range, 2, MPI_LONG_LONG, ranges.data(), 2, MPI_LONG_LONG, comm_.mpi_comm());
   // Rank q needs a copy of every particle in a cell next to, or in, a cell holding one of its
   // own: along the axis, cells [first − 1, last + 1] (modulo the count on a periodic axis).
-  send_to.assign(n * static_cast<std::size_t>(P), 0);
   for (int q = 0; q < P; ++q) {
+    send[q].clear();
     if (q == comm_.rank() || ranges[2 * q] > ranges[2 * q + 1]) continue;  // itself, or no particles
     const long long first = ranges[2 * q] - 1, last = ranges[2 * q + 1] + 1;
     for (std::size_t i = 0; i < n; ++i) {
-      bool in;
-      if (periodic)
-        in = last - first + 1 >= na || ((cell[i] - first) % na + na) % na <= last - first;
-      else
-        in = cell[i] >= first && cell[i] <= last;
-      send_to[i * static_cast<std::size_t>(P) + q] = in;
+      const bool in = periodic ? last - first + 1 >= na || ((cell[i] - first) % na + na) % na <= last - first
+                               : cell[i] >= first && cell[i] <= last;
+      if (in) pack(own, i, D, send[q]);
     }
   }
 }
 
-const Domain::Combined& Domain::exchange(const LocalParticles& own) {
+const Domain::Combined& Domain::exchange(const ParticleView& own) {
   const auto t0 = Clock::now();
   const int D = dimension_, P = comm_.size();
   Combined& c = combined_;
   // The grid of all ranks' particles: their bounding box (min and max are exact: the serial
-  // run's bits) and their count.
-  std::vector<double> box(2 * static_cast<std::size_t>(D), std::numeric_limits<double>::infinity());
-  for (std::size_t i = 0; i < own.size(); ++i)
+  // run's bits) and their count, in one collective: every rank's (min, max, count).
+  const std::size_t w = 2 * static_cast<std::size_t>(D) + 1;
+  std::vector<double> mine(w, std::numeric_limits<double>::infinity()), all(w * static_cast<std::size_t>(P));
+  for (std::size_t i = 0; i < own.n; ++i)
     for (int d = 0; d < D; ++d) {
-      box[d] = std::min(box[d], own.position[i * D + d]);
-      box[D + d] = std::min(box[D + d], -own.position[i * D + d]);
+      mine[d] = std::min(mine[d], own.position[i * D + d]);
+      mine[D + d] = std::min(mine[D + d], -own.position[i * D + d]);
     }
-  MPI_Allreduce(MPI_IN_PLACE, box.data(), 2 * D, MPI_DOUBLE, MPI_MIN, comm_.mpi_comm());
-  long long n_all = static_cast<long long>(own.size());
-  MPI_Allreduce(MPI_IN_PLACE, &n_all, 1, MPI_LONG_LONG, MPI_SUM, comm_.mpi_comm());
+  mine[2 * D] = double(own.n);  // exact below 2^53
+  MPI_Allgather(mine.data(), static_cast<int>(w), MPI_DOUBLE, all.data(), static_cast<int>(w), MPI_DOUBLE,
+                comm_.mpi_comm());
+  double n_all = 0.0;
+  for (int d = 0; d < 2 * D; ++d) mine[d] = std::numeric_limits<double>::infinity();
+  for (int q = 0; q < P; ++q) {
+    for (int d = 0; d < 2 * D; ++d) mine[d] = std::min(mine[d], all[q * w + d]);
+    n_all += all[q * w + 2 * D];
+  }
   for (int d = 0; d < D; ++d) {
-    c.extent_lo[d] = box[d];
-    c.extent_hi[d] = -box[D + d];
+    c.extent_lo[d] = mine[d];
+    c.extent_hi[d] = -mine[D + d];
   }
   c.extent_n = static_cast<std::size_t>(n_all);
 
-  std::vector<long long> send_to;
-  if (D == 1) halo_ranges<1>(own, c, send_to);
-  if (D == 2) halo_ranges<2>(own, c, send_to);
-  if (D == 3) halo_ranges<3>(own, c, send_to);
-  std::vector<std::vector<double>> send(static_cast<std::size_t>(P));
-  for (std::size_t i = 0; i < own.size(); ++i)
-    for (int q = 0; q < P; ++q)
-      if (send_to[i * static_cast<std::size_t>(P) + q]) pack(own, i, D, send[q]);
-  const std::vector<double> received = all_to_all(comm_, send, stats_.bytes_sent);
+  send_.resize(static_cast<std::size_t>(P));
+  if (D == 1) halo_ranges<1>(own, c, send_);
+  if (D == 2) halo_ranges<2>(own, c, send_);
+  if (D == 3) halo_ranges<3>(own, c, send_);
+  const std::vector<double> received = all_to_all(comm_, send_, stats_.bytes_sent);
   const LocalParticles halo = sorted_records(received, D);
-  c.particles = merge(own, halo, D, &c.own_index);
-  c.limit_mask.assign(c.particles.size(), 0);
-  for (std::size_t k = 0; k < c.particles.size(); ++k) c.limit_mask[k] = c.own_index[k] >= 0 ? 3 : 0;  // limit_both
+  merge_blocks(own, halo, D, c);
   ++stats_.evaluations;
   stats_.halo_particles += static_cast<long long>(halo.size());
   stats_.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
   return c;
 }
 
-double Domain::imbalance(std::size_t local) const {
+double Domain::imbalance(double local) const {
   const int P = comm_.size();
-  std::vector<long long> counts(static_cast<std::size_t>(P));
-  long long mine = static_cast<long long>(local);
-  MPI_Allgather(&mine, 1, MPI_LONG_LONG, counts.data(), 1, MPI_LONG_LONG, comm_.mpi_comm());
-  const long long total = std::accumulate(counts.begin(), counts.end(), 0LL);
-  const long long most = *std::max_element(counts.begin(), counts.end());
-  return total > 0 ? double(most) * P / double(total) : 1.0;
+  std::vector<double> all(static_cast<std::size_t>(P));
+  MPI_Allgather(&local, 1, MPI_DOUBLE, all.data(), 1, MPI_DOUBLE, comm_.mpi_comm());
+  const double total = std::accumulate(all.begin(), all.end(), 0.0);
+  const double most = *std::max_element(all.begin(), all.end());
+  return total > 0 ? most * P / total : 1.0;
 }
 
-std::optional<LocalParticles> Domain::migrate(const LocalParticles& own) {
+std::optional<LocalParticles> Domain::migrate(const ParticleView& own) {
   const auto t0 = Clock::now();
   const int D = dimension_, P = comm_.size(), me = comm_.rank();
-  // At most every recut_interval calls: a set-up the cuts cannot balance better (a lattice
-  // column wider than a rank's share) would otherwise gather every coordinate at every step.
-  const double ratio = imbalance(own.size());
+  // Every recut_interval calls: the ranks' Rhs work since the last look (measured seconds, not
+  // counts: a shocked region has twice the neighbours per particle). Out of balance by more
+  // than imbalance_limit: new cuts at the quantiles of every particle weighted by its rank's
+  // work per particle, then the particles move.
   bool recut = false;
-  if (ratio > imbalance_limit && ++calls_since_recut_ >= recut_interval) {
+  if (++calls_since_recut_ >= recut_interval) {
     calls_since_recut_ = 0;
-    recut = true;
-    // New cuts from every particle's coordinate along the axis.
-    std::vector<double> mine(own.size());
-    for (std::size_t i = 0; i < own.size(); ++i) mine[i] = own.position[i * D + axis_];
-    std::vector<int> counts(static_cast<std::size_t>(P)), displs(static_cast<std::size_t>(P) + 1, 0);
-    int m = as_count(mine.size());
-    MPI_Allgather(&m, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_.mpi_comm());
-    for (int q = 0; q < P; ++q) displs[q + 1] = displs[q] + counts[q];
-    std::vector<double> all(static_cast<std::size_t>(displs[P]));
-    MPI_Allgatherv(mine.data(), m, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, comm_.mpi_comm());
-    cut(std::move(all));
-    ++stats_.rebalances;
+    const double work = work_since_recut_;
+    work_since_recut_ = 0.0;
+    std::vector<double> works(static_cast<std::size_t>(P));
+    MPI_Allgather(&work, 1, MPI_DOUBLE, works.data(), 1, MPI_DOUBLE, comm_.mpi_comm());
+    const double mean = std::accumulate(works.begin(), works.end(), 0.0) / P;
+    if (mean > 0.0 && *std::max_element(works.begin(), works.end()) > imbalance_limit * mean) {
+      recut = true;
+      // Every particle's coordinate along the axis and weight.
+      const double weight = own.n ? work / double(own.n) : 0.0;
+      std::vector<double> mine(2 * own.n);
+      for (std::size_t i = 0; i < own.n; ++i) {
+        mine[2 * i] = own.position[i * D + axis_];
+        mine[2 * i + 1] = weight;
+      }
+      std::vector<int> counts(static_cast<std::size_t>(P)), displs(static_cast<std::size_t>(P) + 1, 0);
+      int m = as_count(mine.size());
+      MPI_Allgather(&m, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_.mpi_comm());
+      for (int q = 0; q < P; ++q) displs[q + 1] = displs[q] + counts[q];
+      std::vector<double> all(static_cast<std::size_t>(displs[P]));
+      MPI_Allgatherv(mine.data(), m, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, comm_.mpi_comm());
+      std::vector<double> xs(all.size() / 2), ws(all.size() / 2);
+      for (std::size_t k = 0; k < xs.size(); ++k) {
+        xs[k] = all[2 * k];
+        ws[k] = all[2 * k + 1];
+      }
+      cut(std::move(xs), ws);
+      ++stats_.rebalances;
+    }
   }
   // A particle may stay with a rank past its cut: the halo follows the cells its particles are
   // in (exchange()), so the results do not depend on where a particle lives. Particles move
@@ -318,7 +377,7 @@ std::optional<LocalParticles> Domain::migrate(const LocalParticles& own) {
   // move re-initialises the integrator (an adaptive one restarts its step-size history, CVODE
   // its order).
   long long far = recut ? 1 : 0, moving = 0;
-  for (std::size_t i = 0; i < own.size(); ++i) {
+  for (std::size_t i = 0; i < own.n; ++i) {
     const double x = own.position[i * D + axis_];
     if (owner(x) == me) continue;
     ++moving;
@@ -331,8 +390,8 @@ std::optional<LocalParticles> Domain::migrate(const LocalParticles& own) {
   }
   std::vector<std::vector<double>> send(static_cast<std::size_t>(P));
   LocalParticles stay;
-  reserve(stay, own.size(), D);
-  for (std::size_t i = 0; i < own.size(); ++i) {
+  reserve(stay, own.n, D);
+  for (std::size_t i = 0; i < own.n; ++i) {
     const int q = owner(own.position[i * D + axis_]);
     if (q == me) append(own, i, D, stay);
     else pack(own, i, D, send[q]);
@@ -341,18 +400,20 @@ std::optional<LocalParticles> Domain::migrate(const LocalParticles& own) {
   long long bytes = 0;
   const std::vector<double> received = all_to_all(comm_, send, bytes);
   LocalParticles arrived = sorted_records(received, D);
-  LocalParticles next = merge(stay, arrived, D, nullptr);
+  Combined merged;
+  merge_blocks(ParticleView::of(stay), arrived, D, merged);
+  LocalParticles next = std::move(merged.particles);
   ++stats_.migrations;
   stats_.migrated_particles += moving;
   stats_.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
   return next;
 }
 
-LocalParticles Domain::gather(const LocalParticles& own) const {
+LocalParticles Domain::gather(const ParticleView& own) const {
   const int D = dimension_, P = comm_.size();
   std::vector<double> mine;
-  mine.reserve(own.size() * record_size(D));
-  for (std::size_t i = 0; i < own.size(); ++i) pack(own, i, D, mine);
+  mine.reserve(own.n * record_size(D));
+  for (std::size_t i = 0; i < own.n; ++i) pack(own, i, D, mine);
   const int m = as_count(mine.size());
   std::vector<int> counts(static_cast<std::size_t>(P)), displs(static_cast<std::size_t>(P) + 1, 0);
   MPI_Gather(&m, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm_.mpi_comm());
@@ -394,13 +455,13 @@ Domain::Domain(Communicator, int, std::array<bool, 3>, std::array<double, 3>, st
   throw std::invalid_argument("Domain: this sphark is built without MPI");
 }
 int Domain::owner(double) const { return 0; }
-void Domain::cut(std::vector<double>) {}
-LocalParticles Domain::decompose(const LocalParticles& all) { return all; }
-const Domain::Combined& Domain::exchange(const LocalParticles&) { return combined_; }
-std::optional<LocalParticles> Domain::migrate(const LocalParticles&) { return std::nullopt; }
-LocalParticles Domain::gather(const LocalParticles& own) const { return own; }
+void Domain::cut(std::vector<double>, const std::vector<double>&) {}
+LocalParticles Domain::decompose(const ParticleView& all) { return to_particles(all, dimension_); }
+const Domain::Combined& Domain::exchange(const ParticleView&) { return combined_; }
+std::optional<LocalParticles> Domain::migrate(const ParticleView&) { return std::nullopt; }
+LocalParticles Domain::gather(const ParticleView& own) const { return to_particles(own, dimension_); }
 int Domain::agree_failure(int flag, std::optional<RhsFailure>&) const { return flag; }
-double Domain::imbalance(std::size_t) const { return 1.0; }
+double Domain::imbalance(double) const { return 1.0; }
 
 #endif
 

@@ -4,8 +4,10 @@
 //
 // Ownership: slabs along one axis (the domain's longest), rank q owning the particles whose
 // coordinate x_a (wrapped on a periodic axis) lies in [cut_q, cut_q+1). The cuts balance the
-// particle count: set from the initial particles, moved again (at most every 10 steps) when a
-// rank holds more than 10% above the mean (the particles cross fixed cuts as they move).
+// particle count at the start; every 10 steps the ranks compare their measured Rhs work, and
+// when one's is more than 10% above the mean the cuts move to the quantiles of the particles
+// weighted by their rank's work per particle (the particles cross fixed cuts as they move, and
+// a shocked region costs twice as much per particle).
 //
 // Bitwise the serial run. The serial Rhs visits the cells of one grid — spanning the bounding
 // box of all particles — in a fixed order, particles within a cell in the order of their state
@@ -43,13 +45,24 @@ struct LocalParticles {
   std::size_t size() const { return id.size(); }
 };
 
+// A rank's particles where they are (the state's arrays, the system's masses and ids): the
+// same fields, read in place — the Rhs copies nothing to exchange its halo.
+struct ParticleView {
+  const double *position = nullptr, *velocity = nullptr, *density = nullptr, *energy = nullptr, *mass = nullptr;
+  const std::int64_t* id = nullptr;
+  std::size_t n = 0;
+  static ParticleView of(const LocalParticles& p);
+};
+LocalParticles to_particles(const ParticleView& v, int dimension);
+
 // What the halo exchange of the last Rhs moved (`sphark run -v`), summed over evaluations.
 struct ExchangeStats {
   long long evaluations = 0;
   long long halo_particles = 0;  // copies received by this rank
   long long bytes_sent = 0;
   long long migrations = 0, migrated_particles = 0, rebalances = 0;
-  double seconds = 0.0;  // in the exchange (packing, MPI, merging) and the Rhs's reductions
+  double seconds = 0.0;       // in the exchange and the migration (packing, MPI with its waits, merging)
+  double work_seconds = 0.0;  // the Rhs's own work on this rank (the pair loop and around it)
 };
 
 class Domain {
@@ -64,27 +77,31 @@ class Domain {
 
   // The initial cut of `all` — every particle, the same on every rank (the set-up is made on
   // each) —: the particles this rank keeps, in id order.
-  LocalParticles decompose(const LocalParticles& all);
+  LocalParticles decompose(const ParticleView& all);
 
   // The Rhs's particles on this rank: its own `own` (id order) merged by id with the halo copies
   // of the other ranks' particles it needs; the grid extent of all ranks' particles.
   struct Combined {
     LocalParticles particles;
-    std::vector<std::int64_t> own_index;  // per combined particle: its index in `own`, or −1
+    // The own particles as runs: combined [begin, begin + count) are own [own_begin, own_begin + count).
+    struct Run {
+      std::size_t begin, own_begin, count;
+    };
+    std::vector<Run> own_runs;
     std::vector<std::uint8_t> limit_mask;  // hydro::limit_both for own particles, 0 for copies
     std::array<double, 3> extent_lo{}, extent_hi{};
     std::size_t extent_n = 0;
   };
-  const Combined& exchange(const LocalParticles& own);
+  const Combined& exchange(const ParticleView& own);
 
   // Between steps: when some particle is a kernel support past its rank's slab (or the counts
   // are out of balance: the cuts move first), every particle to the rank that owns its position
   // now. The new particles of this rank, or nothing when none moved (the same answer on every
   // rank).
-  std::optional<LocalParticles> migrate(const LocalParticles& own);
+  std::optional<LocalParticles> migrate(const ParticleView& own);
 
   // Every rank's particles on rank 0, in id order (the others get an empty set).
-  LocalParticles gather(const LocalParticles& own) const;
+  LocalParticles gather(const ParticleView& own) const;
 
   // The Rhs's agreement on a refused state: `flag` is this rank's (0, > 0 recoverable, < 0 not)
   // and `failure` its reason. Returns the same flag on every rank (unrecoverable if any rank's
@@ -93,15 +110,19 @@ class Domain {
   int agree_failure(int flag, std::optional<RhsFailure>& failure) const;
 
   const ExchangeStats& stats() const { return stats_; }
-  ExchangeStats& stats() { return stats_; }
-  // Particles per rank (`sphark run -v`): the largest over the mean.
-  double imbalance(std::size_t local) const;
+  // The Rhs's own work on this rank (seconds, waits excluded): what the cuts balance.
+  void add_work(double seconds) {
+    work_since_recut_ += seconds;
+    stats_.work_seconds += seconds;
+  }
+  // A per-rank quantity's largest over its mean (`sphark run -v`: particles, work).
+  double imbalance(double local) const;
 
  private:
   int owner(double x) const;
-  void cut(std::vector<double> coordinates);
+  void cut(std::vector<double> coordinates, const std::vector<double>& weights);
   template <int D>
-  void halo_ranges(const LocalParticles& own, Combined& c, std::vector<long long>& ranges);
+  void halo_ranges(const ParticleView& own, const Combined& c, std::vector<std::vector<double>>& send);
 
   Communicator comm_;
   int dimension_, axis_ = 0;
@@ -113,8 +134,10 @@ class Domain {
   CellList<2> grid2_;
   CellList<3> grid3_;
   Combined combined_;
+  std::vector<std::vector<double>> send_;  // the halo copies for each rank (kept: no allocation per Rhs)
   ExchangeStats stats_;
   int calls_since_recut_ = 0;
+  double work_since_recut_ = 0.0;
 };
 
 }  // namespace sphark::parallel

@@ -107,6 +107,7 @@ struct ParticleRecord;
 namespace parallel {
 class Domain;
 struct LocalParticles;
+struct ParticleView;
 }  // namespace parallel
 
 // The particle set of a system with boundaries beyond the fields of the state — what a restart
@@ -199,7 +200,7 @@ class SphSystem final : public OdeSystem {
 
  private:
   int evaluate_distributed(double t, const double* y, double* ydot);
-  parallel::LocalParticles local_particles(const double* y) const;
+  parallel::ParticleView local_particles(const double* y) const;
   std::vector<double> adopt(const parallel::LocalParticles& p);
 
   void rebuild(const std::vector<boundary::ParticleRecord>& ps);

@@ -532,10 +532,6 @@ StartPoint load_restart(const Scene& scene, const std::string& file, long k) {
 RunSummary run(const Scene& scene, const RunOptions& opt) {
   const parallel::Communicator& comm = opt.communicator;
   const bool root = comm.is_root(), many = comm.size() > 1;
-  // Before any file is touched (the same answer on every rank).
-  if (many && !opt.restart.empty())
-    throw CaseError("--restart " + opt.restart + ": a restart on more than one rank is not implemented yet (issue 13): "
-                    "restart on one rank (without mpirun, or mpirun -np 1)");
   const auto wall0 = Clock::now();
   RunSummary summary;
   summary.output = !opt.output.empty() ? opt.output : !scene.output.file.empty() ? scene.output.file : scene.name + ".h5";

@@ -81,11 +81,8 @@ std::string decomposition_refusal(const Scene& scene) {
 
 Simulation::Simulation(const Scene& scene, int threads, std::optional<StartPoint> start, parallel::Communicator comm)
     : scene_(scene) {
-  if (comm.size() > 1) {
-    if (start) throw CaseError(scene_.name + ": a restart on more than one rank is not implemented yet (issue 13): "
-                               "restart on one rank (without mpirun, or mpirun -np 1)");
+  if (comm.size() > 1)
     if (const std::string why = decomposition_refusal(scene_); !why.empty()) throw CaseError(scene_.name + ": " + why);
-  }
   ic_ = make_initial_conditions(scene_);  // the set-up's own refusals first (plan_setup)
   start_warning_ = check_consistent_start(scene_);
   try {
@@ -107,10 +104,10 @@ Simulation::Simulation(const Scene& scene, int threads, std::optional<StartPoint
     start_step_ = start->step;
     start_evaluations_ = start->rhs_evaluations;
   }
-  // On several ranks each made the whole set-up (the same on every rank) and keeps its share.
-  const std::vector<double> y0 = comm.size() > 1 ? system_->distribute(comm, ic_.state)
-                                 : start           ? start->state
-                                                   : ic_.state;
+  // On several ranks each made the whole set-up, or read the whole restart state (the same on
+  // every rank), and keeps its share: a file of any number of ranks restarts on any number.
+  const std::vector<double>& whole = start ? start->state : ic_.state;
+  const std::vector<double> y0 = comm.size() > 1 ? system_->distribute(comm, whole) : whole;
   integrator_ = make_integrator(scene_.integrator, *system_, y0, start_time_, vectors_);
 }
 

@@ -17,18 +17,22 @@ adaptive ARKODE and CVODE, whose norms are sums over ranks (and which restart wh
 migrate), agree with the plain run to their tolerance.
 
 failure_np3: a run that blows up (K = 1.9) stops every rank with the plain run's one message and
-exit 1, its snapshots (the last accepted state last) bitwise the plain run's. refused_np2: on 2
-ranks every command but run, a restart, a case with walls and an output that cannot be written
-end with one message, their exit status, no file written, within a timeout (no rank waits for
-another).
+exit 1, its snapshots (the last accepted state last) bitwise the plain run's.
+restart_across_rank_counts: a file written on 3 ranks restarts on 2 and on one process, bitwise
+the uninterrupted run. rank_killed: rank 1 of 2 killed mid-run: the job ends, the file opens with
+every snapshot complete. refused_np2: on 2 ranks every command but run, a case with walls and an
+output that cannot be written end with one message, their exit status, no file written, within
+a timeout (no rank waits for another).
 mpirun is run as root with OMPI_ALLOW_RUN_AS_ROOT(_CONFIRM) and --oversubscribe, as in CI.
 Needs Debian's /usr/bin/python3 with h5py and numpy, and Open MPI's mpirun (openmpi-bin).
 """
 import os
 import re
 import shutil
+import signal
 import subprocess
 import sys
+import time
 
 import h5py
 import numpy as np
@@ -252,6 +256,103 @@ def test_failure_np3(tmp):
     print("np 3: %s; %d snapshots bitwise the plain run's" % (lines, len(a)))
 
 
+def test_restart_across_rank_counts(tmp):
+    # A file written on 3 ranks restarts on 2 (and on one process): each continuation's last
+    # snapshot is bitwise that of the one uninterrupted plain run (rk2 and ARKODE fixed-step keep
+    # no history; the snapshot holds the unwrapped positions of the periodic axis: docs/output.md).
+    case = os.path.join(SRC, "cases", "shock_tube_2d.toml")
+    for method in ("rk2", "arkode_fixed"):
+        base_args = ["run", case, "--threads", "1", "-q", "-f"] + METHODS[method]
+        full = ["--set", "output.times=[0.01, 0.02]"]
+        for args, ranks in [(base_args + full + ["-o", "full.h5"], None),
+                            (base_args + ["--set", "output.times=[0.01]", "-o", "np3.h5"], 3),
+                            (base_args + full + ["--restart", "np3.h5", "-o", "np2.h5"], 2),
+                            (base_args + full + ["--restart", "np3.h5", "-o", "np1.h5"], None)]:
+            code, _, err = command(args, tmp, ranks=ranks)
+            if code != 0:
+                fail("%s %s on %s ranks: exit %d: %s" % (method, args[-1], ranks or 1, code, err))
+        a, _ = snapshots(os.path.join(tmp, "full.h5"))
+        last = sorted(a, key=lambda k: (len(k), k))[-1]
+        for out in ("np2.h5", "np1.h5"):
+            b, _ = snapshots(os.path.join(tmp, out))
+            lb = sorted(b, key=lambda k: (len(k), k))[-1]
+            if a[last]["@time"] != b[lb]["@time"] or sorted(a[last]) != sorted(b[lb]):
+                fail("%s %s: last snapshot t = %r, the full run's %r" % (method, out, b[lb]["@time"], a[last]["@time"]))
+                continue
+            bad = [n for n in a[last] if not same(a[last][n], b[lb][n])]
+            if bad:
+                fail("%s %s: the last snapshot differs from the uninterrupted run's in %s" % (method, out, bad))
+        print("%s: written on 3 ranks, restarted on 2 and on 1: last snapshot (t = %g) bitwise the uninterrupted run's"
+              % (method, a[last]["@time"]))
+
+
+def rank_pid(parent, rank):
+    """The pid of rank `rank` among the children of mpirun `parent` (Open MPI sets
+    OMPI_COMM_WORLD_RANK in each rank's environment), or None."""
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit():
+            continue
+        try:
+            with open("/proc/%s/stat" % pid) as f:
+                ppid = int(f.read().rsplit(")", 1)[1].split()[1])
+            if ppid != parent:
+                continue
+            with open("/proc/%s/environ" % pid, "rb") as f:
+                env = f.read().split(b"\0")
+        except (OSError, ValueError, IndexError):
+            continue
+        if ("OMPI_COMM_WORLD_RANK=%d" % rank).encode() in env:
+            return int(pid)
+    return None
+
+
+def test_rank_killed(tmp):
+    # Rank 1 of 2 killed (SIGKILL) in the middle of a run: mpirun ends the job (no rank waits
+    # for it forever), and the file rank 0 was writing opens, every snapshot in it complete.
+    # 3000 particles, a snapshot every 0.01 to t = 50 (the run cannot end before the kill).
+    out = os.path.join(tmp, "killed.h5")
+    xmf = out[:-3] + ".xmf"
+    times = "[" + ",".join("%.2f" % (0.01 * k) for k in range(1, 5001)) + "]"
+    cmd = [mpirun(), "--oversubscribe", "--bind-to", "none", "-np", "2", SPHARK, "run",
+           os.path.join(SRC, "cases", "shock_tube_2d.toml"), "--threads", "1", "-q", "-o", out,
+           "--set", "particles.count=3000", "--set", "output.times=" + times]
+    p = subprocess.Popen(cmd, cwd=tmp, env=MPI_ENV, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    listed, waited = 0, 0.0
+    while listed < 3 and p.poll() is None and waited < 120:
+        time.sleep(0.05)
+        waited += 0.05
+        if os.path.exists(xmf):  # replaced atomically (rename) after each flushed snapshot
+            listed = len(base.xmf_grids(xmf))
+    if p.poll() is not None or listed < 3:
+        fail("the run ended (exit %s) or listed %d snapshots in %g s before it was killed" % (p.poll(), listed, waited))
+        p.kill()
+        return
+    victim = rank_pid(p.pid, 1)
+    if victim is None:
+        p.kill()
+        fail("rank 1 of mpirun %d not found" % p.pid)
+        return
+    os.kill(victim, signal.SIGKILL)
+    try:
+        _, err = p.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        fail("rank 1 killed: the job did not end within 60 s (rank 0 waits for it?)")
+        return
+    if p.returncode == 0:
+        fail("rank 1 killed: mpirun exit 0")
+    grids = base.xmf_grids(xmf)
+    snaps = base.snapshots(out)
+    if not len(grids) >= 3 or not len(grids) <= len(snaps) <= len(grids) + 1:
+        fail("the .xmf lists %d snapshots, the file has %d" % (len(grids), len(snaps)))
+    n = len(snaps[0][2]["density"]) if snaps else 0  # the lattice's count near 3000
+    for k, (t, step, d) in enumerate(snaps):
+        if abs(t - 0.01 * k) > 1e-12 or len(d["density"]) != n or n < 2000 or not np.all(np.isfinite(d["density"])):
+            fail("snapshot %d: t = %g, %d particles" % (k, t, len(d["density"])))
+    print("rank 1 killed after %d snapshots listed: mpirun exit %d; the file opens with %d complete snapshots (last t = %g)"
+          % (listed, p.returncode, len(snaps), snaps[-1][0]))
+
+
 def test_refused_np2(tmp):
     case = os.path.join(SRC, "cases", "shock_tube_2d.toml")
     code, _, err = command(["run", case, "-q", "-o", "first.h5", "--set", "output.times=[0.002]"], tmp)
@@ -262,7 +363,6 @@ def test_refused_np2(tmp):
         "compare": (["compare", "first.h5"], 2, "only `sphark run` is domain-decomposed"),
         "bench rhs": (["bench", "rhs", "--dims", "1"], 2, "only `sphark run` is domain-decomposed"),
         "--version": (["--version"], 2, "only `sphark run` is domain-decomposed"),
-        "run --restart": (["run", case, "-o", "np2.h5", "--restart", "first.h5"], 2, "restart on more than one rank"),
         "run wall_morris_2d": (["run", os.path.join(SRC, "cases", "wall_morris_2d.toml"), "-o", "np2.h5"], 2,
                                "free and periodic sides only so far"),
         "run -o /nonexistent/x.h5": (["run", case, "-o", "/nonexistent/dir/x.h5"], 3, "does not exist"),

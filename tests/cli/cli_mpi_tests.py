@@ -10,8 +10,8 @@ end time) or channel_subsonic_2d (inflow and outflow: the vectors are made again
 set changes).
 
 decomposed_CASE_METHOD (step 2, domain decomposition): on 2, 3 and 4 ranks (oversubscribed) every
-snapshot is bitwise that of the plain run — rk2 and ARKODE fixed-step, shock_tube_2d and
-galactic_disk_2d (reduced) —; the diagnostics' times, steps and evaluations are the same and their
+snapshot is bitwise that of the plain run — rk2 and ARKODE fixed-step, shock_tube_2d,
+galactic_disk_2d and sound_wave_1d (a periodic seam between ranks), rk2 on shock_tube_3d —; the diagnostics' times, steps and evaluations are the same and their
 totals equal to round-off (summed over ranks in another order). decomposed_shock_tube_2d_adaptive:
 adaptive ARKODE and CVODE, whose norms are sums over ranks (and which restart when particles
 migrate), agree with the plain run to their tolerance.
@@ -131,10 +131,15 @@ def bitwise_test(tmp, case, method):
 
 # Decomposed runs: reduced cases (a few hundred steps; the disk through t = 6.38, about a
 # rotation at its edge, so particles cross the cuts and migrate).
+# sound_wave_1d: 1D, periodic along the cut axis (the seam between the first and the last rank);
+# shock_tube_3d: 3D (60 000 particles, 10 steps).
 DECOMPOSED = {
     "shock_tube_2d": ["--set", "output.times=[0.01, 0.03]"],
     "galactic_disk_2d": ["--set", "particles.count=4000", "--set", "output.times=[2.0, 6.38]"],
+    "sound_wave_1d": ["--set", "output.times=[2.0, 5.0]"],
+    "shock_tube_3d": ["--set", "particles.count=60000", "--set", "output.times=[0.01]"],
 }
+DECOMPOSED_METHODS = {"shock_tube_3d": ("rk2",)}
 DIAGNOSTICS_EXACT = ("time", "dt", "step")
 
 
@@ -389,6 +394,6 @@ if __name__ == "__main__":
         for m in METHODS:
             tests["test_bitwise_%s_%s" % (c, m)] = (lambda c, m: lambda tmp: bitwise_test(tmp, c, m))(c, m)
     for c in DECOMPOSED:
-        for m in ("rk2", "arkode_fixed"):
+        for m in DECOMPOSED_METHODS.get(c, ("rk2", "arkode_fixed")):
             tests["test_decomposed_%s_%s" % (c, m)] = (lambda c, m: lambda tmp: decomposed_bitwise_test(tmp, c, m))(c, m)
     base.main(tests, "sphark-mpi-")

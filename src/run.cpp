@@ -106,17 +106,17 @@ class RunObservers final : public Observer {
       write_state_snapshot(*out_, sim.system(), sim.state(), sim.time(), sim.step());
       return;
     }
-    auto gathered = sim.system().gather(sim.state());
+    const auto gathered = sim.system().gather(sim.state());
     on_every_rank(sim.communicator(), [&] {
-      if (!out_) return;
-      const auto all = make_system(sim.system().parameters(), std::move(gathered.first));
-      write_state_snapshot(*out_, *all, gathered.second, sim.time(), sim.step());
+      if (out_) write_state_snapshot(*out_, sim.system(), gathered.second, sim.time(), sim.step(), &gathered.first);
     });
   }
 
   void after_step(const Simulation& sim) override {
     if (summary_.has_walls) {
-      const std::size_t beyond = beyond_walls(sim.scene(), sim.system(), sim.state());
+      // Every rank's gas (a sum over ranks when decomposed).
+      const auto beyond = static_cast<std::size_t>(
+          sim.communicator().sum(static_cast<long long>(beyond_walls(sim.scene(), sim.system(), sim.state()))));
       summary_.beyond_walls_max = std::max(summary_.beyond_walls_max, beyond);
       summary_.beyond_walls_particle_steps += static_cast<long>(beyond);
     }
@@ -183,8 +183,10 @@ std::string physics_difference(const Scene& a, const InitialConditions& x, const
 // Writes the state y at time t as one snapshot; periodic coordinates are wrapped into the domain.
 // A system with boundaries, or with an axis the search wraps across, adds the group `boundary`
 // (docs/output.md): the rest of its state, so that a restart continues it bitwise.
-void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::span<const double> y, double t, long step) {
-  const ConstStateView v(y.data(), sys.layout());
+void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::span<const double> y, double t, long step,
+                          const ParticleConstants* gathered) {
+  const ConstStateView v(y.data(), gathered ? StateLayout{sys.layout().dimension, gathered->mass.size(), 0} : sys.layout());
+  const ParticleConstants& constants = gathered ? *gathered : sys.particles();
   const auto& p = sys.parameters();
   const int D = v.dimension();
   const bool with_boundary = sys.has_boundaries() || std::find(p.wraps.begin(), p.wraps.begin() + D, true) !=
@@ -196,7 +198,7 @@ void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::sp
   std::vector<std::size_t> gas;
   gas.reserve(v.count());
   for (std::size_t i = 0; i < v.count(); ++i) {
-    if (sys.is_gas(i)) {
+    if (gathered || sys.is_gas(i)) {
       gas.push_back(i);
       continue;
     }
@@ -222,7 +224,7 @@ void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::sp
   std::vector<double> hs(adaptive ? n : 0), alphas(switched ? n : 0);
   for (std::size_t k = 0; k < n; ++k) {
     const std::size_t i = gas[k];
-    if (adaptive) hs[k] = p.eta * std::pow(sys.particles().mass[i] / v.rho(i), 1.0 / D);
+    if (adaptive) hs[k] = p.eta * std::pow(constants.mass[i] / v.rho(i), 1.0 / D);
     if (switched) alphas[k] = v.alpha(i);
     bool wrapped = false;
     for (int d = 0; d < D; ++d) {
@@ -244,8 +246,8 @@ void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::sp
     rho[k] = v.rho(i);
     ene[k] = v.e(i);
     pressure[k] = sys.pressure(rho[k], ene[k]);
-    mass[k] = sys.particles().mass[i];
-    id[k] = sys.particles().id[i];
+    mass[k] = constants.mass[i];
+    id[k] = constants.id[i];
   }
   io::SnapshotData s;
   s.dimension = D;

@@ -73,7 +73,7 @@ class Simulation {
   // (0: OpenMP's default); from `start` instead of t = 0 when given; the state an MPI vector over
   // `comm` when that is an MPI communicator (integrate/vectors.hpp). On more than one rank the
   // particles are decomposed (SphSystem::distribute, from the whole set-up's or `start`'s state
-  // given to every rank; so far gas with free and periodic sides and the paper's scheme:
+  // given to every rank; so far free, periodic and Monaghan wall sides and the paper's scheme:
   // CaseError otherwise), state() is this rank's particles, and every member function is
   // collective: every rank calls it.
   explicit Simulation(const Scene& scene, int threads = 0, std::optional<StartPoint> start = std::nullopt,

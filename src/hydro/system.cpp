@@ -221,13 +221,7 @@ int SphSystem::evaluate(double t, const double* y, double* ydot) {
     ev.owned = owned_[b];
     boundaries_[b]->apply(ev);
   }
-  // (23) again for the gas particles a boundary force acted on.
-  const int D = params_.dimension;
-  for (std::size_t i : touched_) {
-    double a2 = 0.0;
-    for (int d = 0; d < D; ++d) a2 += dv.u(i, d) * dv.u(i, d);
-    if (a2 > 0.0) limits.force_dt = std::min(limits.force_dt, std::sqrt(params_.h / std::sqrt(a2)));
-  }
+  limit_touched(dv, limits);
 
   limits_ = limits;
   failure_.reset();
@@ -260,8 +254,19 @@ std::vector<double> state_of(const parallel::LocalParticles& p, int D) {
 int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
   const auto t0 = Clock::now();
   if (const int flag = domain_->agree_failure(check_state(t, y), failure_); flag != 0) return flag;
-  const parallel::Domain::Combined& c = domain_->exchange(local_particles(y));
+  // The walls (read-only, the same on every rank) come first, as in the serial Rhs.
+  const std::size_t nh = halo_.size();
+  const parallel::Domain::Combined& c = domain_->exchange(local_particles(y), halo_.position.data(), nh);
   const auto t_work = Clock::now();
+  const ConstStateView v(y, layout_);
+  const StateView dv(ydot, layout_);
+  StepLimits limits;
+  touched_.clear();
+  boundary::Evaluation ev{params_, v, kinds_, particles_.mass, {}, halo_, dv, limits, touched_};
+  for (std::size_t b = 0; b < boundaries_.size(); ++b) {
+    ev.owned = owned_[b];
+    boundaries_[b]->prepare(ev);
+  }
   const parallel::LocalParticles& p = c.particles;
   const std::size_t m = p.size();
   const int D = params_.dimension;
@@ -270,13 +275,25 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
   d_density_.resize(m);
   d_energy_.resize(m);
   hydro::PairInput in;
+  in.n_halo = nh;
+  in.halo_position = halo_.position.data();
+  in.halo_velocity = halo_.velocity.data();
+  in.halo_density = halo_.density.data();
+  in.halo_energy = halo_.energy.data();
+  in.halo_mass = halo_.mass.data();
   in.n = m;
   in.position = p.position.data();
   in.velocity = p.velocity.data();
   in.density = p.density.data();
   in.energy = p.energy.data();
   in.mass = p.mass.data();
-  in.limit_mask = c.limit_mask.data();
+  if (nh > 0) {  // the walls' criteria (limit_mask_ has them first), then the merged particles'
+    mask_.assign(limit_mask_.begin(), limit_mask_.begin() + static_cast<std::ptrdiff_t>(nh));
+    mask_.insert(mask_.end(), c.limit_mask.begin(), c.limit_mask.end());
+    in.limit_mask = mask_.data();
+  } else {
+    in.limit_mask = c.limit_mask.data();
+  }
   in.global_extent = true;
   in.extent_lo = c.extent_lo;
   in.extent_hi = c.extent_hi;
@@ -286,6 +303,8 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
   out.dvelocity = d_velocity_.data();
   out.ddensity = d_density_.data();
   out.denergy = d_energy_.data();
+  out.halo_ddensity = halo_drho_.data();
+  out.halo_denergy = halo_dene_.data();
   int flag = 0;
   try {
     pairs_->evaluate(in, out, threads_);
@@ -295,7 +314,6 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
   }
   domain_->add_work(std::chrono::duration<double>(Clock::now() - t_work).count());
   if ((flag = domain_->agree_failure(flag, failure_)) != 0) return flag;
-  const StateView dv(ydot, layout_);
   for (const auto& run : c.own_runs) {
     const std::size_t k = run.begin, j = run.own_begin, e = run.begin + run.count;
     std::copy(d_position_.begin() + k * D, d_position_.begin() + e * D, dv.positions().begin() + j * D);
@@ -303,8 +321,15 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
     std::copy(d_density_.begin() + k, d_density_.begin() + e, dv.densities().begin() + j);
     std::copy(d_energy_.begin() + k, d_energy_.begin() + e, dv.energies().begin() + j);
   }
-  // (22)–(24) over every rank's particles: minima, exact in any order.
-  limits_ = StepLimits{domain_->communicator().min(out.limits.force_dt), domain_->communicator().min(out.limits.signal_dt)};
+  // The walls' laws on this rank's gas (the repulsion (25) of Monaghan walls), then (22)–(24)
+  // over every rank's particles: minima, exact in any order.
+  limits = out.limits;
+  for (std::size_t b = 0; b < boundaries_.size(); ++b) {
+    ev.owned = owned_[b];
+    boundaries_[b]->apply(ev);
+  }
+  limit_touched(dv, limits);
+  limits_ = StepLimits{domain_->communicator().min(limits.force_dt), domain_->communicator().min(limits.signal_dt)};
   failure_.reset();
   ++evaluations_;
   other_seconds_ += std::chrono::duration<double>(Clock::now() - t0).count();
@@ -330,9 +355,15 @@ std::vector<double> SphSystem::adopt(const parallel::LocalParticles& p) {
 }
 
 std::vector<double> SphSystem::distribute(const parallel::Communicator& comm, std::span<const double> y) {
-  if (has_boundaries() || halo_.size() != 0)
-    throw std::invalid_argument("runs on more than one rank take free and periodic sides only so far (issue 13): "
-                                "walls, inflow, outflow and re-entry need their boundary particles exchanged too");
+  // Monaghan walls: their particles are fixed and read-only (every rank keeps them all) and
+  // their repulsion acts on each rank's own gas. The other kinds' particles follow the gas.
+  for (const auto& b : boundaries_)
+    if (b->kind() != BoundaryKind::monaghan)
+      throw std::invalid_argument("runs on more than one rank take free, periodic and Monaghan wall sides only so far "
+                                  "(issue 13): Morris walls, inflow, outflow and re-entry need their boundary "
+                                  "particles exchanged too");
+  if (layout_.n_wall != 0 || std::any_of(kinds_.begin(), kinds_.end(), [](ParticleKind k) { return k != ParticleKind::gas; }))
+    throw std::invalid_argument("distribute: boundary particles in the state (issue 13: not yet across ranks)");
   if (params_.scheme.modern() || layout_.n_alpha != 0)
     throw std::invalid_argument("runs on more than one rank take the paper's scheme only so far (issue 13): "
                                 "set sph.scheme = \"paper\" or run on one rank");
@@ -355,6 +386,16 @@ std::pair<ParticleConstants, std::vector<double>> SphSystem::gather(std::span<co
   const parallel::LocalParticles all = domain_ ? domain_->gather(local_particles(y.data()))
                                                : parallel::to_particles(local_particles(y.data()), params_.dimension);
   return {ParticleConstants{all.mass, all.id}, state_of(all, params_.dimension)};
+}
+
+// (23) again for the gas particles a boundary force acted on (touched_).
+void SphSystem::limit_touched(const StateView& dv, StepLimits& limits) const {
+  const int D = params_.dimension;
+  for (std::size_t i : touched_) {
+    double a2 = 0.0;
+    for (int d = 0; d < D; ++d) a2 += dv.u(i, d) * dv.u(i, d);
+    if (a2 > 0.0) limits.force_dt = std::min(limits.force_dt, std::sqrt(params_.h / std::sqrt(a2)));
+  }
 }
 
 bool SphSystem::has_particle_actions() const {

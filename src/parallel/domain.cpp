@@ -282,7 +282,7 @@ void Domain::halo_ranges(const ParticleView& own, const Combined& c, std::vector
   }
 }
 
-const Domain::Combined& Domain::exchange(const ParticleView& own) {
+const Domain::Combined& Domain::exchange(const ParticleView& own, const double* fixed, std::size_t n_fixed) {
   const auto t0 = Clock::now();
   const int D = dimension_, P = comm_.size();
   Combined& c = combined_;
@@ -304,6 +304,12 @@ const Domain::Combined& Domain::exchange(const ParticleView& own) {
     for (int d = 0; d < 2 * D; ++d) mine[d] = std::min(mine[d], all[q * w + d]);
     n_all += all[q * w + 2 * D];
   }
+  for (std::size_t i = 0; i < n_fixed; ++i)
+    for (int d = 0; d < D; ++d) {
+      mine[d] = std::min(mine[d], fixed[i * D + d]);
+      mine[D + d] = std::min(mine[D + d], -fixed[i * D + d]);
+    }
+  n_all += double(n_fixed);
   for (int d = 0; d < D; ++d) {
     c.extent_lo[d] = mine[d];
     c.extent_hi[d] = -mine[D + d];
@@ -457,7 +463,7 @@ Domain::Domain(Communicator, int, std::array<bool, 3>, std::array<double, 3>, st
 int Domain::owner(double) const { return 0; }
 void Domain::cut(std::vector<double>, const std::vector<double>&) {}
 LocalParticles Domain::decompose(const ParticleView& all) { return to_particles(all, dimension_); }
-const Domain::Combined& Domain::exchange(const ParticleView&) { return combined_; }
+const Domain::Combined& Domain::exchange(const ParticleView&, const double*, std::size_t) { return combined_; }
 std::optional<LocalParticles> Domain::migrate(const ParticleView&) { return std::nullopt; }
 LocalParticles Domain::gather(const ParticleView& own) const { return to_particles(own, dimension_); }
 int Domain::agree_failure(int flag, std::optional<RhsFailure>&) const { return flag; }

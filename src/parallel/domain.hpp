@@ -80,7 +80,8 @@ class Domain {
   LocalParticles decompose(const ParticleView& all);
 
   // The Rhs's particles on this rank: its own `own` (id order) merged by id with the halo copies
-  // of the other ranks' particles it needs; the grid extent of all ranks' particles.
+  // of the other ranks' particles it needs; the grid extent of all ranks' particles and of the
+  // n_fixed read-only particles every rank holds (walls: positions `fixed`, D per particle).
   struct Combined {
     LocalParticles particles;
     // The own particles as runs: combined [begin, begin + count) are own [own_begin, own_begin + count).
@@ -92,7 +93,7 @@ class Domain {
     std::array<double, 3> extent_lo{}, extent_hi{};
     std::size_t extent_n = 0;
   };
-  const Combined& exchange(const ParticleView& own);
+  const Combined& exchange(const ParticleView& own, const double* fixed = nullptr, std::size_t n_fixed = 0);
 
   // Between steps: when some particle is a kernel support past its rank's slab (or the counts
   // are out of balance: the cuts move first), every particle to the rank that owns its position

@@ -11,7 +11,8 @@ set changes).
 
 decomposed_CASE_METHOD (step 2, domain decomposition): on 2, 3 and 4 ranks (oversubscribed) every
 snapshot is bitwise that of the plain run — rk2 and ARKODE fixed-step, shock_tube_2d,
-galactic_disk_2d and sound_wave_1d (a periodic seam between ranks), rk2 on shock_tube_3d —; the diagnostics' times, steps and evaluations are the same and their
+galactic_disk_2d, sound_wave_1d (a periodic seam between ranks) and wall_monaghan_2d (walls), rk2
+on shock_tube_3d —; the diagnostics' times, steps and evaluations are the same and their
 totals equal to round-off (summed over ranks in another order). decomposed_shock_tube_2d_adaptive:
 adaptive ARKODE and CVODE, whose norms are sums over ranks (and which restart when particles
 migrate), agree with the plain run to their tolerance.
@@ -138,6 +139,9 @@ DECOMPOSED = {
     "galactic_disk_2d": ["--set", "particles.count=4000", "--set", "output.times=[2.0, 6.38]"],
     "sound_wave_1d": ["--set", "output.times=[2.0, 5.0]"],
     "shock_tube_3d": ["--set", "particles.count=60000", "--set", "output.times=[0.01]"],
+    # Monaghan walls at both ends (their particles on every rank, the repulsion (25) on each
+    # rank's gas): to t = 0.4 (853 steps).
+    "wall_monaghan_2d": ["--set", "output.times=[0.2, 0.4]"],
 }
 DECOMPOSED_METHODS = {"shock_tube_3d": ("rk2",)}
 DIAGNOSTICS_EXACT = ("time", "dt", "step")
@@ -369,7 +373,7 @@ def test_refused_np2(tmp):
         "bench rhs": (["bench", "rhs", "--dims", "1"], 2, "only `sphark run` is domain-decomposed"),
         "--version": (["--version"], 2, "only `sphark run` is domain-decomposed"),
         "run wall_morris_2d": (["run", os.path.join(SRC, "cases", "wall_morris_2d.toml"), "-o", "np2.h5"], 2,
-                               "free and periodic sides only so far"),
+                               "free, periodic and Monaghan wall sides only so far"),
         "run -o /nonexistent/x.h5": (["run", case, "-o", "/nonexistent/dir/x.h5"], 3, "does not exist"),
     }
     for label, (args, status, text_expected) in commands.items():

@@ -200,6 +200,7 @@ class SphSystem final : public OdeSystem {
 
  private:
   int evaluate_distributed(double t, const double* y, double* ydot);
+  void limit_touched(const StateView& dv, StepLimits& limits) const;
   parallel::ParticleView local_particles(const double* y) const;
   std::vector<double> adopt(const parallel::LocalParticles& p);
 
@@ -226,6 +227,7 @@ class SphSystem final : public OdeSystem {
   double other_seconds_ = 0.0;
   std::unique_ptr<parallel::Domain> domain_;       // null: this process holds every particle
   std::vector<double> d_position_, d_velocity_, d_density_, d_energy_;  // the distributed Rhs's
+  std::vector<std::uint8_t> mask_;                                      // its step-limit mask
 };
 
 // A system of gas particles only (tests, benchmarks, set-up); throws std::invalid_argument for

@@ -174,18 +174,9 @@ int SphSystem::evaluate(double t, const double* y, double* ydot) {
   StepLimits limits;
   touched_.clear();
   boundary::Evaluation ev{params_, v, kinds_, particles_.mass, {}, halo_, dv, limits, touched_};
-  for (std::size_t b = 0; b < boundaries_.size(); ++b) {
-    ev.owned = owned_[b];
-    boundaries_[b]->prepare(ev);
-  }
+  each_boundary(ev, &boundary::Boundary::prepare);
 
-  hydro::PairInput in;
-  in.n_halo = halo_.size();
-  in.halo_position = halo_.position.data();
-  in.halo_velocity = halo_.velocity.data();
-  in.halo_density = halo_.density.data();
-  in.halo_energy = halo_.energy.data();
-  in.halo_mass = halo_.mass.data();
+  hydro::PairInput in = halo_input();
   in.n = layout_.n;
   in.position = v.positions().data();
   in.velocity = v.velocities().data();
@@ -217,10 +208,7 @@ int SphSystem::evaluate(double t, const double* y, double* ydot) {
     dv.wall_rho(k) = halo_drho_[morris_halo_[k]];
     dv.wall_e(k) = halo_dene_[morris_halo_[k]];
   }
-  for (std::size_t b = 0; b < boundaries_.size(); ++b) {
-    ev.owned = owned_[b];
-    boundaries_[b]->apply(ev);
-  }
+  each_boundary(ev, &boundary::Boundary::apply);
   limit_touched(dv, limits);
 
   limits_ = limits;
@@ -263,10 +251,7 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
   StepLimits limits;
   touched_.clear();
   boundary::Evaluation ev{params_, v, kinds_, particles_.mass, {}, halo_, dv, limits, touched_};
-  for (std::size_t b = 0; b < boundaries_.size(); ++b) {
-    ev.owned = owned_[b];
-    boundaries_[b]->prepare(ev);
-  }
+  each_boundary(ev, &boundary::Boundary::prepare);
   const parallel::LocalParticles& p = c.particles;
   const std::size_t m = p.size();
   const int D = params_.dimension;
@@ -274,13 +259,7 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
   d_velocity_.resize(m * D);
   d_density_.resize(m);
   d_energy_.resize(m);
-  hydro::PairInput in;
-  in.n_halo = nh;
-  in.halo_position = halo_.position.data();
-  in.halo_velocity = halo_.velocity.data();
-  in.halo_density = halo_.density.data();
-  in.halo_energy = halo_.energy.data();
-  in.halo_mass = halo_.mass.data();
+  hydro::PairInput in = halo_input();
   in.n = m;
   in.position = p.position.data();
   in.velocity = p.velocity.data();
@@ -324,10 +303,7 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
   // The walls' laws on this rank's gas (the repulsion (25) of Monaghan walls), then (22)–(24)
   // over every rank's particles: minima, exact in any order.
   limits = out.limits;
-  for (std::size_t b = 0; b < boundaries_.size(); ++b) {
-    ev.owned = owned_[b];
-    boundaries_[b]->apply(ev);
-  }
+  each_boundary(ev, &boundary::Boundary::apply);
   limit_touched(dv, limits);
   limits_ = StepLimits{domain_->communicator().min(limits.force_dt), domain_->communicator().min(limits.signal_dt)};
   failure_.reset();
@@ -386,6 +362,26 @@ std::pair<ParticleConstants, std::vector<double>> SphSystem::gather(std::span<co
   const parallel::LocalParticles all = domain_ ? domain_->gather(local_particles(y.data()))
                                                : parallel::to_particles(local_particles(y.data()), params_.dimension);
   return {ParticleConstants{all.mass, all.id}, state_of(all, params_.dimension)};
+}
+
+// prepare or apply of every boundary, each with the state particles it owns.
+void SphSystem::each_boundary(boundary::Evaluation& ev, void (boundary::Boundary::*hook)(boundary::Evaluation&)) {
+  for (std::size_t b = 0; b < boundaries_.size(); ++b) {
+    ev.owned = owned_[b];
+    (boundaries_[b].get()->*hook)(ev);
+  }
+}
+
+// The pair sums' input of the read-only particles (walls), which come first.
+hydro::PairInput SphSystem::halo_input() const {
+  hydro::PairInput in;
+  in.n_halo = halo_.size();
+  in.halo_position = halo_.position.data();
+  in.halo_velocity = halo_.velocity.data();
+  in.halo_density = halo_.density.data();
+  in.halo_energy = halo_.energy.data();
+  in.halo_mass = halo_.mass.data();
+  return in;
 }
 
 // (23) again for the gas particles a boundary force acted on (touched_).

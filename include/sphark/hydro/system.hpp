@@ -103,7 +103,11 @@ std::string pair_loop_isa();
 namespace boundary {
 class Boundary;
 struct ParticleRecord;
+struct Evaluation;
 }  // namespace boundary
+namespace hydro {
+struct PairInput;
+}  // namespace hydro
 namespace parallel {
 class Domain;
 struct LocalParticles;
@@ -201,6 +205,8 @@ class SphSystem final : public OdeSystem {
  private:
   int evaluate_distributed(double t, const double* y, double* ydot);
   void limit_touched(const StateView& dv, StepLimits& limits) const;
+  void each_boundary(boundary::Evaluation& ev, void (boundary::Boundary::*hook)(boundary::Evaluation&));
+  hydro::PairInput halo_input() const;
   parallel::ParticleView local_particles(const double* y) const;
   std::vector<double> adopt(const parallel::LocalParticles& p);
 

@@ -270,15 +270,25 @@ void Domain::halo_ranges(const ParticleView& own, const Combined& c, std::vector
   MPI_Allgather(range, 2, MPI_LONG_LONG, ranges.data(), 2, MPI_LONG_LONG, comm_.mpi_comm());
   // Rank q needs a copy of every particle in a cell next to, or in, a cell holding one of its
   // own: along the axis, cells [first − 1, last + 1] (modulo the count on a periodic axis).
+  auto in_band = [&](long long cell_a, long long first, long long last) {
+    return periodic ? last - first + 1 >= na || ((cell_a - first) % na + na) % na <= last - first
+                    : cell_a >= first && cell_a <= last;
+  };
   for (int q = 0; q < P; ++q) {
     send[q].clear();
-    if (q == comm_.rank() || ranges[2 * q] > ranges[2 * q + 1]) continue;  // itself, or no particles
+    if (q == comm_.rank() || ranges[2 * q] > ranges[2 * q + 1] || n == 0) continue;  // itself, or no particles
     const long long first = ranges[2 * q] - 1, last = ranges[2 * q + 1] + 1;
-    for (std::size_t i = 0; i < n; ++i) {
-      const bool in = periodic ? last - first + 1 >= na || ((cell[i] - first) % na + na) % na <= last - first
-                               : cell[i] >= first && cell[i] <= last;
-      if (in) pack(own, i, D, send[q]);
+    // A rank whose band misses this rank's cells gets nothing, without a look at the particles
+    // (the test is O(P), the pass over the particles only for the neighbours: slabs have two).
+    bool meets = first <= range[1] && last >= range[0];
+    if (periodic) {  // two arcs of the ring of na cells meet if either starts inside the other
+      const long long lb = last - first + 1, lm = range[1] - range[0] + 1;
+      auto mod = [na](long long v) { return (v % na + na) % na; };
+      meets = lb >= na || lm >= na || mod(range[0] - first) < lb || mod(first - range[0]) < lm;
     }
+    if (!meets) continue;
+    for (std::size_t i = 0; i < n; ++i)
+      if (in_band(cell[i], first, last)) pack(own, i, D, send[q]);
   }
 }
 

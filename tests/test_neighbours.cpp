@@ -259,6 +259,42 @@ BOOST_AUTO_TEST_CASE(an_extent_gives_a_part_the_grid_of_the_whole) {
   }
 }
 
+// With keys, a cell lists its particles in key order (a decomposed Rhs: the serial index of each
+// particle, whichever block it came from), and the cells hold the same particles as without.
+BOOST_AUTO_TEST_CASE(keys_order_the_particles_within_each_cell) {
+  std::mt19937 rng(43);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<double> a, b;
+  for (int i = 0; i < 300; ++i) a.insert(a.end(), {u(rng), u(rng)});
+  for (int i = 0; i < 900; ++i) b.insert(b.end(), {u(rng), u(rng)});
+  const std::size_t n = 1200;
+  std::vector<std::int64_t> key(n);
+  for (std::size_t i = 0; i < n; ++i) key[i] = static_cast<std::int64_t>((i * 7919) % n);  // a permutation
+  for (int threads : {1, 2}) {
+    CellList<2> plain, keyed;
+    plain.configure({false, true}, {0.0, 0.0}, {1.0, 1.0}, 0.05);
+    keyed.configure({false, true}, {0.0, 0.0}, {1.0, 1.0}, 0.05);
+    plain.build(a.data(), 300, b.data(), 900, threads);
+    keyed.build(a.data(), 300, b.data(), 900, threads, true, key.data());
+    BOOST_TEST_REQUIRE(plain.cell_count() == keyed.cell_count());
+    std::size_t unordered = 0, moved = 0, permuted = 0;
+    for (std::size_t c = 0; c < keyed.cell_count(); ++c) {
+      BOOST_TEST_REQUIRE(plain.cell_begin(c) == keyed.cell_begin(c));
+      BOOST_TEST_REQUIRE(plain.cell_end(c) == keyed.cell_end(c));
+      std::vector<std::uint32_t> p(plain.order().begin() + plain.cell_begin(c), plain.order().begin() + plain.cell_end(c));
+      std::vector<std::uint32_t> k(keyed.order().begin() + keyed.cell_begin(c), keyed.order().begin() + keyed.cell_end(c));
+      for (std::size_t j = 1; j < k.size(); ++j) unordered += key[k[j - 1]] > key[k[j]];
+      permuted += p != k;
+      std::sort(p.begin(), p.end());
+      std::sort(k.begin(), k.end());
+      moved += p != k;
+    }
+    BOOST_TEST(unordered == 0u);
+    BOOST_TEST(moved == 0u);
+    BOOST_TEST(permuted > 0u);  // the keys did reorder some cells (else the test shows nothing)
+  }
+}
+
 BOOST_AUTO_TEST_CASE(too_short_periodic_axis_is_an_error) {
   CellList<1> cl;
   BOOST_CHECK_THROW(cl.configure({true}, {0.0}, {1.0}, 0.4), std::invalid_argument);

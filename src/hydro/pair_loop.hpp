@@ -36,6 +36,9 @@ struct PairInput {
   bool global_extent = false;
   std::array<double, 3> extent_lo{}, extent_hi{};
   std::size_t extent_n = 0;
+  // Per index (halo first), the particle's index in the serial run's sums (CellList::build's
+  // key): a decomposed run's halo block holds other ranks' particles. Null: the index itself.
+  const std::int64_t* order_key = nullptr;
 };
 
 // The grid extent a PairInput asks for (null: that of its particles).

@@ -52,7 +52,7 @@ class Traversal final : public PairLoop, private SlabPlan {
     const auto t0 = Clock::now();
     typename CellList<D>::Extent extent;
     cells_.set_extent(input_extent<D>(in, extent));
-    cells_.build(in.halo_position, in.n_halo, in.position, in.n, nthreads, /*store_coordinates=*/false);
+    cells_.build(in.halo_position, in.n_halo, in.position, in.n, nthreads, /*store_coordinates=*/false, in.order_key);
     plan(cells_, nthreads);
     gather(in, nthreads);
     const auto t1 = Clock::now();

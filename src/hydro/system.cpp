@@ -242,7 +242,6 @@ std::vector<double> state_of(const parallel::LocalParticles& p, int D) {
 int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
   const auto t0 = Clock::now();
   if (const int flag = domain_->agree_failure(check_state(t, y), failure_); flag != 0) return flag;
-  // The walls (read-only, the same on every rank) come first, as in the serial Rhs.
   const std::size_t nh = halo_.size();
   const parallel::Domain::Combined& c = domain_->exchange(local_particles(y), halo_.position.data(), nh);
   const auto t_work = Clock::now();
@@ -252,38 +251,60 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
   touched_.clear();
   boundary::Evaluation ev{params_, v, kinds_, particles_.mass, {}, halo_, dv, limits, touched_};
   each_boundary(ev, &boundary::Boundary::prepare);
-  const parallel::LocalParticles& p = c.particles;
-  const std::size_t m = p.size();
-  const int D = params_.dimension;
-  d_position_.resize(m * D);
-  d_velocity_.resize(m * D);
-  d_density_.resize(m);
-  d_energy_.resize(m);
-  hydro::PairInput in = halo_input();
-  in.n = m;
-  in.position = p.position.data();
-  in.velocity = p.velocity.data();
-  in.density = p.density.data();
-  in.energy = p.energy.data();
-  in.mass = p.mass.data();
-  if (nh > 0) {  // the walls' criteria (limit_mask_ has them first), then the merged particles'
-    mask_.assign(limit_mask_.begin(), limit_mask_.begin() + static_cast<std::ptrdiff_t>(nh));
-    mask_.insert(mask_.end(), c.limit_mask.begin(), c.limit_mask.end());
-    in.limit_mask = mask_.data();
-  } else {
-    in.limit_mask = c.limit_mask.data();
+  // The read-only block: the walls (the same on every rank), then the other ranks' copies; the
+  // state block: this rank's particles, read and written in place. Each particle's key is its
+  // index in the serial run's sums — the walls' own, then the wall count plus the id (a gas-only
+  // state's index) — so every cell lists its particles in the serial order.
+  const parallel::LocalParticles& cp = c.copies;
+  const std::size_t nc = cp.size(), n = layout_.n, nb = nh + nc;
+  auto block = [&](std::vector<double>& out, const std::vector<double>& walls, const std::vector<double>& copies) {
+    out.resize(walls.size() + copies.size());
+    std::copy(walls.begin(), walls.end(), out.begin());
+    std::copy(copies.begin(), copies.end(), out.begin() + static_cast<std::ptrdiff_t>(walls.size()));
+  };
+  block(b_position_, halo_.position, cp.position);
+  block(b_velocity_, halo_.velocity, cp.velocity);
+  block(b_density_, halo_.density, cp.density);
+  block(b_energy_, halo_.energy, cp.energy);
+  block(b_mass_, halo_.mass, cp.mass);
+  key_.resize(nb + n);
+  mask_.resize(nb + n);
+  for (std::size_t k = 0; k < nh; ++k) {
+    key_[k] = static_cast<std::int64_t>(k);
+    mask_[k] = limit_mask_[k];  // the walls' criteria (update_limit_mask)
   }
+  for (std::size_t j = 0; j < nc; ++j) {
+    key_[nh + j] = static_cast<std::int64_t>(nh) + cp.id[j];
+    mask_[nh + j] = hydro::limit_none;  // a copy's sums lack its own neighbours: its rank's limits count
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    key_[nb + i] = static_cast<std::int64_t>(nh) + particles_.id[i];
+    mask_[nb + i] = hydro::limit_both;
+  }
+  hydro::PairInput in;
+  in.n_halo = nb;
+  in.halo_position = b_position_.data();
+  in.halo_velocity = b_velocity_.data();
+  in.halo_density = b_density_.data();
+  in.halo_energy = b_energy_.data();
+  in.halo_mass = b_mass_.data();
+  in.n = n;
+  in.position = v.positions().data();
+  in.velocity = v.velocities().data();
+  in.density = v.densities().data();
+  in.energy = v.energies().data();
+  in.mass = particles_.mass.data();
+  in.limit_mask = mask_.data();
+  in.order_key = key_.data();
   in.global_extent = true;
   in.extent_lo = c.extent_lo;
   in.extent_hi = c.extent_hi;
   in.extent_n = c.extent_n;
   hydro::PairOutput out;
-  out.dposition = d_position_.data();
-  out.dvelocity = d_velocity_.data();
-  out.ddensity = d_density_.data();
-  out.denergy = d_energy_.data();
-  out.halo_ddensity = halo_drho_.data();
-  out.halo_denergy = halo_dene_.data();
+  out.dposition = dv.positions().data();
+  out.dvelocity = dv.velocities().data();
+  out.ddensity = dv.densities().data();
+  out.denergy = dv.energies().data();
   int flag = 0;
   try {
     pairs_->evaluate(in, out, threads_);
@@ -293,13 +314,6 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
   }
   domain_->add_work(std::chrono::duration<double>(Clock::now() - t_work).count());
   if ((flag = domain_->agree_failure(flag, failure_)) != 0) return flag;
-  for (const auto& run : c.own_runs) {
-    const std::size_t k = run.begin, j = run.own_begin, e = run.begin + run.count;
-    std::copy(d_position_.begin() + k * D, d_position_.begin() + e * D, dv.positions().begin() + j * D);
-    std::copy(d_velocity_.begin() + k * D, d_velocity_.begin() + e * D, dv.velocities().begin() + j * D);
-    std::copy(d_density_.begin() + k, d_density_.begin() + e, dv.densities().begin() + j);
-    std::copy(d_energy_.begin() + k, d_energy_.begin() + e, dv.energies().begin() + j);
-  }
   // The walls' laws on this rank's gas (the repulsion (25) of Monaghan walls), then (22)–(24)
   // over every rank's particles: minima, exact in any order.
   limits = out.limits;

@@ -79,12 +79,9 @@ LocalParticles sorted_records(const std::vector<double>& buffer, int D) {
   return p;
 }
 
-// `own` (id order) and `halo` (id order, no id in both; the Rhs's halo copies: few) merged into
-// c.particles in id order, as runs of own particles between copies, each run copied whole, into
-// storage kept from call to call (no allocation per evaluation); c.own_runs says where each run
-// went (the Rhs copies the derivatives back by run).
-void merge_blocks(const ParticleView& own, const LocalParticles& halo, int D, Domain::Combined& c) {
-  LocalParticles& m = c.particles;
+// `own` (id order) and `halo` (id order, no id in both) merged into m in id order, as runs of
+// own particles between the others, each run copied whole.
+void merge(const ParticleView& own, const LocalParticles& halo, int D, LocalParticles& m) {
   const std::size_t n = own.n + halo.size();
   m.position.resize(n * D);
   m.velocity.resize(n * D);
@@ -92,23 +89,18 @@ void merge_blocks(const ParticleView& own, const LocalParticles& halo, int D, Do
   m.energy.resize(n);
   m.mass.resize(n);
   m.id.resize(n);
-  c.own_runs.clear();
-  c.limit_mask.assign(n, 0);
   std::size_t i = 0, k = 0;  // next own particle, next merged slot
   for (std::size_t j = 0; j <= halo.size(); ++j) {
-    // Own particles before halo copy j (all that are left after the last).
+    // Own particles before halo particle j (all that are left after the last).
     const std::size_t end = j < halo.size() ? static_cast<std::size_t>(std::lower_bound(own.id + i, own.id + own.n, halo.id[j]) - own.id) : own.n;
     if (end > i) {
-      const std::size_t len = end - i;
       std::copy(own.position + i * D, own.position + end * D, m.position.begin() + k * D);
       std::copy(own.velocity + i * D, own.velocity + end * D, m.velocity.begin() + k * D);
       std::copy(own.density + i, own.density + end, m.density.begin() + k);
       std::copy(own.energy + i, own.energy + end, m.energy.begin() + k);
       std::copy(own.mass + i, own.mass + end, m.mass.begin() + k);
       std::copy(own.id + i, own.id + end, m.id.begin() + k);
-      std::fill(c.limit_mask.begin() + k, c.limit_mask.begin() + k + len, std::uint8_t{3});  // limit_both
-      c.own_runs.push_back({k, i, len});
-      k += len;
+      k += end - i;
       i = end;
     }
     if (j == halo.size()) break;
@@ -331,10 +323,9 @@ const Domain::Combined& Domain::exchange(const ParticleView& own, const double* 
   if (D == 2) halo_ranges<2>(own, c, send_);
   if (D == 3) halo_ranges<3>(own, c, send_);
   const std::vector<double> received = all_to_all(comm_, send_, stats_.bytes_sent);
-  const LocalParticles halo = sorted_records(received, D);
-  merge_blocks(own, halo, D, c);
+  c.copies = sorted_records(received, D);
   ++stats_.evaluations;
-  stats_.halo_particles += static_cast<long long>(halo.size());
+  stats_.halo_particles += static_cast<long long>(c.copies.size());
   stats_.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
   return c;
 }
@@ -416,9 +407,8 @@ std::optional<LocalParticles> Domain::migrate(const ParticleView& own) {
   long long bytes = 0;
   const std::vector<double> received = all_to_all(comm_, send, bytes);
   LocalParticles arrived = sorted_records(received, D);
-  Combined merged;
-  merge_blocks(ParticleView::of(stay), arrived, D, merged);
-  LocalParticles next = std::move(merged.particles);
+  LocalParticles next;
+  merge(ParticleView::of(stay), arrived, D, next);
   ++stats_.migrations;
   stats_.migrated_particles += moving;
   stats_.seconds += std::chrono::duration<double>(Clock::now() - t0).count();

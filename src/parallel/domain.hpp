@@ -79,17 +79,11 @@ class Domain {
   // each) —: the particles this rank keeps, in id order.
   LocalParticles decompose(const ParticleView& all);
 
-  // The Rhs's particles on this rank: its own `own` (id order) merged by id with the halo copies
-  // of the other ranks' particles it needs; the grid extent of all ranks' particles and of the
-  // n_fixed read-only particles every rank holds (walls: positions `fixed`, D per particle).
+  // The Rhs's halo on this rank: copies of the other ranks' particles that its own `own` need
+  // (in id order), and the grid extent of all ranks' particles and of the n_fixed read-only
+  // particles every rank holds (walls: positions `fixed`, D per particle).
   struct Combined {
-    LocalParticles particles;
-    // The own particles as runs: combined [begin, begin + count) are own [own_begin, own_begin + count).
-    struct Run {
-      std::size_t begin, own_begin, count;
-    };
-    std::vector<Run> own_runs;
-    std::vector<std::uint8_t> limit_mask;  // hydro::limit_both for own particles, 0 for copies
+    LocalParticles copies;
     std::array<double, 3> extent_lo{}, extent_hi{};
     std::size_t extent_n = 0;
   };

@@ -232,8 +232,10 @@ class SphSystem final : public OdeSystem {
   int threads_ = 0;
   double other_seconds_ = 0.0;
   std::unique_ptr<parallel::Domain> domain_;       // null: this process holds every particle
-  std::vector<double> d_position_, d_velocity_, d_density_, d_energy_;  // the distributed Rhs's
-  std::vector<std::uint8_t> mask_;                                      // its step-limit mask
+  // The decomposed Rhs's read-only block (walls, then other ranks' copies), its keys and mask.
+  std::vector<double> b_position_, b_velocity_, b_density_, b_energy_, b_mass_;
+  std::vector<std::int64_t> key_;
+  std::vector<std::uint8_t> mask_;
 };
 
 // A system of gas particles only (tests, benchmarks, set-up); throws std::invalid_argument for

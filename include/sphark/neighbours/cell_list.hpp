@@ -112,9 +112,11 @@ class CellList {
   }
 
   // Two sets of points, indexed one after the other: 0 … n_a − 1 from pos_a, then n_a … from
-  // pos_b (the Rhs: read-only boundary particles, then the state's).
+  // pos_b (the Rhs: read-only boundary particles, then the state's). Within a cell the
+  // particles are in index order, or, given `key` (one distinct value per index), in key order:
+  // a decomposed run's Rhs puts each particle where the serial run's index would (its key).
   void build(const double* pos_a, std::size_t n_a, const double* pos_b, std::size_t n_b, int threads = 1,
-             bool store_coordinates = true) {
+             bool store_coordinates = true, const std::int64_t* key = nullptr) {
     const std::size_t n = n_a + n_b;
     if (n > std::numeric_limits<std::uint32_t>::max())
       throw std::length_error("more particles than the cell list indexes (2^32)");
@@ -182,6 +184,19 @@ class CellList {
         }  // implicit barrier
         for (std::size_t i = i0; i < i1; ++i) order_[mine[cell_of[i]]++] = static_cast<std::uint32_t>(i);
       }
+    }
+    if (key) {
+      // A few particles per cell: insertion sort of each cell's slice by key.
+      std::uint32_t* order = order_.data();
+      const std::uint32_t* start = start_.data();
+#pragma omp parallel for num_threads(nt) schedule(static)
+      for (std::size_t c = 0; c < total; ++c)
+        for (std::uint32_t k = start[c] + 1; k < start[c + 1]; ++k) {
+          const std::uint32_t v = order[k];
+          std::uint32_t j = k;
+          for (; j > start[c] && key[order[j - 1]] > key[v]; --j) order[j] = order[j - 1];
+          order[j] = v;
+        }
     }
     if (!store_coordinates) {
       for (auto& c : coord_) c.clear();

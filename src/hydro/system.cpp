@@ -236,9 +236,10 @@ std::vector<double> state_of(const parallel::LocalParticles& p, int D) {
 }
 }  // namespace
 
-// The Rhs of a decomposed system (src/parallel/domain.hpp): this rank's particles and the halo
-// copies of the others', in id order, on the grid of all ranks' particles; the derivatives of
-// its own, and the step limits and any refusal agreed by every rank.
+// The Rhs of a decomposed system (src/parallel/domain.hpp): this rank's particles in place and
+// the halo copies of the others' as a read-only block, each keyed by its serial index, on the
+// grid of all ranks' particles; the derivatives of its own, and the step limits and any refusal
+// agreed by every rank.
 int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
   const auto t0 = Clock::now();
   if (const int flag = domain_->agree_failure(check_state(t, y), failure_); flag != 0) return flag;

@@ -190,8 +190,9 @@ class SphSystem final : public OdeSystem {
   // Domain decomposition over the ranks of `comm` (issue 13; src/parallel/domain.hpp): keeps
   // this rank's share of the particles of `y` — the whole set-up's state, the same on every
   // rank — and returns its state; the Rhs then exchanges halo copies with the other ranks, and
-  // its step limits are global. A gas-only system of the paper's scheme (std::invalid_argument
-  // otherwise: boundary particles, the modern scheme). Collective, like everything below.
+  // its step limits are global. Gas with free, periodic and Monaghan wall sides, the paper's
+  // scheme (std::invalid_argument otherwise: boundary particles in the state or that follow the
+  // gas, the modern scheme). Collective, like everything below.
   std::vector<double> distribute(const parallel::Communicator& comm, std::span<const double> y);
   bool distributed() const { return domain_ != nullptr; }
   const parallel::Domain* domain() const { return domain_.get(); }

@@ -4,6 +4,7 @@
 // MPIPlusX one. The MPI path is tested through the command under mpirun (tests/cli/cli_mpi_tests.py).
 #include <boost/test/unit_test.hpp>
 
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -31,7 +32,11 @@ BOOST_AUTO_TEST_CASE(serial_communicator_is_the_identity) {
   std::string s = "text";
   c.broadcast(s);
   BOOST_TEST(s == "text");
-  BOOST_CHECK_NO_THROW(parallel::require_one_rank(c));
+  double totals[3] = {0.5, -1.0, 2.0};
+  c.sum(std::span<double>(totals));  // one rank: each sum is its own value
+  BOOST_TEST(totals[0] == 0.5);
+  BOOST_TEST(totals[1] == -1.0);
+  BOOST_TEST(totals[2] == 2.0);
 }
 
 BOOST_AUTO_TEST_CASE(world_without_mpi_is_serial) {

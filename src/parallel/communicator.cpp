@@ -16,10 +16,6 @@ std::string more_than_one_rank_message(int size) {
          "the cores of one node";
 }
 
-void require_one_rank(const Communicator& comm) {
-  if (comm.size() > 1) throw std::invalid_argument(more_than_one_rank_message(comm.size()));
-}
-
 bool launched_by_mpi() {
   // Open MPI's mpirun, PMIx launchers (srun --mpi=pmix, prterun), PMI-1/2 ones (MPICH's hydra,
   // srun --mpi=pmi2).

@@ -67,11 +67,9 @@ class Communicator {
   int size_ = 1;
 };
 
-// `sphark run` is domain-decomposed (issue 13); the other commands and functions that are not
-// would each run the whole problem on every rank. The one text of their refusal, for `size` ranks.
+// `sphark run` is domain-decomposed (issue 13); the other commands are not and would each run the
+// whole problem on every rank. The one text of their refusal (src/cli/main.cpp), for `size` ranks.
 std::string more_than_one_rank_message(int size);
-// Throws std::invalid_argument with that text when `comm` has more than one rank.
-void require_one_rank(const Communicator& comm);
 
 // Whether this process was started by an MPI launcher (mpirun/mpiexec, srun with PMIx or PMI):
 // the environment variables those set for each rank. Without one, the command does not

@@ -185,7 +185,8 @@ std::string physics_difference(const Scene& a, const InitialConditions& x, const
 // (docs/output.md): the rest of its state, so that a restart continues it bitwise.
 void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::span<const double> y, double t, long step,
                           const ParticleConstants* gathered) {
-  const ConstStateView v(y.data(), gathered ? StateLayout{sys.layout().dimension, gathered->mass.size(), 0} : sys.layout());
+  const ConstStateView v(y.data(), gathered ? StateLayout{sys.layout().dimension, gathered->mass.size(), sys.total_wall_count()}
+                                            : sys.layout());
   const ParticleConstants& constants = gathered ? *gathered : sys.particles();
   const auto& p = sys.parameters();
   const int D = v.dimension();
@@ -637,7 +638,7 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
         const double per = x.evaluations > 0 ? 1.0 / double(x.evaluations) : 0.0;
         *log << "sphark: ranks (rank 0's figures): halo copies received " << double(x.halo_particles) * per
              << " and bytes sent " << double(x.bytes_sent) * per << " per Rhs evaluation; " << x.seconds
-             << " s in the halo exchange and the migration (with the waits for the other ranks), " << x.work_seconds
+             << " s in communication (the halo exchange, the Morris walls' fields, the migration; with the waits for the other ranks), " << x.work_seconds
              << " s of Rhs work; " << x.migrated_particles << " particles migrated in " << x.migrations << " steps, "
              << x.rebalances << " re-balancings; the largest rank's Rhs work " << work_imbalance
              << " x the mean, its particles at the end " << imbalance << " x the mean\n";

@@ -66,9 +66,10 @@ std::string decomposition_refusal(const Scene& scene) {
   for (int a = 0; a < scene.dimension; ++a)
     for (int s = 0; s < 2; ++s) {
       const BoundaryKind k = scene.boundary[a][s];
-      if (k != BoundaryKind::free && k != BoundaryKind::periodic && k != BoundaryKind::monaghan)
+      if (k != BoundaryKind::free && k != BoundaryKind::periodic && k != BoundaryKind::monaghan &&
+          k != BoundaryKind::morris)
         return std::string("boundary.") + "xyz"[a] + " = \"" + std::string(boundary_info(k).name) +
-               "\": runs on more than one rank take free, periodic and Monaghan wall sides only so far (issue 13); "
+               "\": runs on more than one rank take free, periodic, Monaghan and Morris wall sides only so far (issue 13); "
                "run it on one rank (without mpirun, or mpirun -np 1) with --threads";
     }
   if (scene.scheme.modern())

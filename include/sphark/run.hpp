@@ -71,8 +71,8 @@ RunSummary run(const Scene& scene, const RunOptions& options);
 // Writes the state y of `system` at time t as one snapshot of `out` (what run() writes;
 // periodic coordinates wrapped into the domain). For users driving their own integrator.
 // `gathered`: y is instead the gas of every rank of a decomposed system (SphSystem::gather:
-// these constants, a gas-only layout) and `system` rank 0's, which gives the physics and the
-// boundary sides.
+// these constants; the layout of the gas and every Morris wall) and `system` rank 0's, which
+// gives the physics and the boundary sides.
 void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& system, std::span<const double> y, double t,
                           long step, const ParticleConstants* gathered = nullptr);
 

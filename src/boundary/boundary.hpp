@@ -38,6 +38,14 @@ struct ParticleRecord {
   int owner = -1;  // the boundary a zone particle belongs to (index in the system's list)
 };
 
+// Gas of other ranks, read-only (D positions and velocities per particle; a decomposed Rhs's halo
+// copies, in key order).
+struct GasCopies {
+  const double *position = nullptr, *velocity = nullptr, *density = nullptr, *mass = nullptr;
+  const std::int64_t* key = nullptr;
+  std::size_t n = 0;
+};
+
 struct BoundarySetup {
   const Scene& scene;
   const PhysicsParameters& params;
@@ -59,6 +67,12 @@ struct Evaluation {
   StateView dydt;                        // apply: the derivatives so far
   StepLimits& limits;                    // apply: (23)–(24) so far
   std::vector<std::size_t>& touched;     // apply: gas particles given a force (their (23) is redone)
+  // A decomposed system (src/parallel/domain.hpp; otherwise empty): the other ranks' gas this
+  // rank sees (halo copies: ids are keys), the keys of y's particles in the serial sums' order
+  // (empty: their index) and, per halo particle, whether this rank owns it (empty: all).
+  const GasCopies* copies = nullptr;
+  std::span<const std::int64_t> keys = {};
+  std::span<const char> halo_owned = {};
 };
 
 // Named values of one boundary side (save / restore).
@@ -91,6 +105,10 @@ class Boundary {
 
   virtual void prepare(Evaluation&) {}
   virtual void apply(Evaluation&) {}
+  // A decomposed system: the coordinates along `axis` of the points, other than its halo
+  // particles themselves, whose neighbourhoods prepare reads for the halo particles this rank
+  // owns (`halo_owned`; Morris walls: their mirror points), appended to out.
+  virtual void reach(const Halo&, std::span<const char> /*halo_owned*/, int /*axis*/, std::vector<double>&) const {}
 
   virtual bool changes_particle_set() const { return false; }
   // A gas particle at x (D components) that this boundary acts on.

@@ -64,32 +64,51 @@ class MorrisWall final : public Boundary {
     out.emplace_back("particles", static_cast<double>(walls_.size()));
   }
 
-  // The velocities and masses the sums see (mirror = true; else u = 0 and the set-up mass).
+  // The velocities and masses the sums see (mirror = true; else u = 0 and the set-up mass), of
+  // the walls this rank owns (all but on a decomposed system), from the gas it sees (its own
+  // and, decomposed, the other ranks' copies).
   void prepare(Evaluation& ev) override {
     if (!mirror_) return;
     const int D = scene_->dimension, a = axis_;
     const double h = h_, support = support_;
     const ConstStateView& y = ev.y;
+    const std::size_t n = y.count();
+    const GasCopies none;
+    const GasCopies& cp = ev.copies ? *ev.copies : none;
+    // Gas particle i of the set seen: i < n is the state's, else copy i − n.
+    auto X = [&](std::size_t i, int d) { return i < n ? y.x(i, d) : cp.position[(i - n) * D + d]; };
+    auto U = [&](std::size_t i, int d) { return i < n ? y.u(i, d) : cp.velocity[(i - n) * D + d]; };
+    auto RHO = [&](std::size_t i) { return i < n ? y.rho(i) : cp.density[i - n]; };
+    auto M = [&](std::size_t i) { return i < n ? ev.mass[i] : cp.mass[i - n]; };
+    auto KEY = [&](std::size_t i) {
+      return i < n ? (ev.keys.empty() ? static_cast<std::int64_t>(i) : ev.keys[i]) : cp.key[i - n];
+    };
+    auto owned = [&](std::size_t w) { return ev.halo_owned.empty() || ev.halo_owned[w] != 0; };
     double max_depth = 0.0;
     for (const auto& w : walls_) max_depth = std::max(max_depth, w.depth);
     // The gas that can be within the support of a mirror point of this wall, sorted along the
-    // first tangential axis b: each mirror point scans only the window |Δx_b| < support.
+    // first tangential axis b: each mirror point scans only the window |Δx_b| < support. Ties in
+    // x_b (a lattice column) go in the serial sums' order of the particles, so that every rank
+    // adds a mirror point's terms in one order whatever gas it holds.
     const int b = D > 1 ? (a == 0 ? 1 : 0) : -1;
     near_.clear();
-    for (std::size_t i = 0; i < y.count(); ++i)
-      if ((ev.kinds.empty() || ev.kinds[i] == ParticleKind::gas) && std::abs(y.x(i, a) - plane_) < max_depth + support)
+    for (std::size_t i = 0; i < n + cp.n; ++i)
+      if ((i >= n || ev.kinds.empty() || ev.kinds[i] == ParticleKind::gas) && std::abs(X(i, a) - plane_) < max_depth + support)
         near_.push_back(i);
-    if (b >= 0)
-      std::sort(near_.begin(), near_.end(), [&](std::size_t i, std::size_t j) { return y.x(i, b) < y.x(j, b); });
+    std::sort(near_.begin(), near_.end(), [&](std::size_t i, std::size_t j) {
+      if (b >= 0 && X(i, b) != X(j, b)) return X(i, b) < X(j, b);
+      return KEY(i) < KEY(j);
+    });
     const double Lb = b >= 0 && wraps_[b] ? scene_->domain_max[b] - scene_->domain_min[b] : 0.0;
     Halo& halo = ev.halo;
     for (const auto& w : walls_) {
+      if (!owned(w.index)) continue;
       double* u_w = halo.velocity.data() + w.index * D;
       for (int d = 0; d < D; ++d) u_w[d] = 0.0;
       halo.mass[w.index] = w.mass;
       double xm[3] = {0, 0, 0};  // the mirror point
       for (int d = 0; d < D; ++d) xm[d] = halo.position[w.index * D + d];
-      xm[a] = plane_ - outward() * w.depth;
+      xm[a] = mirror_point(w);
       double num_u[3] = {0, 0, 0}, num_rho = 0.0, den = 0.0;
       // Gas particles near_[k0, k1) seen with their coordinate b shifted by `shift`.
       auto add = [&](std::size_t k0, std::size_t k1, double shift) {
@@ -97,7 +116,7 @@ class MorrisWall final : public Boundary {
           const std::size_t i = near_[k];
           double r2 = 0.0;
           for (int d = 0; d < D; ++d) {
-            double dd = y.x(i, d) + (d == b ? shift : 0.0) - xm[d];
+            double dd = X(i, d) + (d == b ? shift : 0.0) - xm[d];
             if (d != a && d != b && wraps_[d]) {
               const double L = scene_->domain_max[d] - scene_->domain_min[d];
               dd -= L * std::round(dd / L);
@@ -107,10 +126,11 @@ class MorrisWall final : public Boundary {
           if (r2 >= support * support) continue;
           // The kernel's shape without its norm: the Shepard interpolant divides it out.
           const double f = shape_(std::sqrt(r2) / h);
-          const double wgt = ev.mass[i] / y.rho(i) * f;
+          const double rho = RHO(i);
+          const double wgt = M(i) / rho * f;
           den += wgt;
-          num_rho += wgt * y.rho(i);
-          for (int d = 0; d < D; ++d) num_u[d] += wgt * y.u(i, d);
+          num_rho += wgt * rho;
+          for (int d = 0; d < D; ++d) num_u[d] += wgt * U(i, d);
         }
       };
       if (b < 0) {
@@ -119,7 +139,7 @@ class MorrisWall final : public Boundary {
         auto window = [&](double shift) {  // gas with x_b + shift within the support of the point
           auto key = [&](double v) {
             return std::size_t(std::lower_bound(near_.begin(), near_.end(), v,
-                                                [&](std::size_t i, double x) { return y.x(i, b) < x; }) -
+                                                [&](std::size_t i, double x) { return X(i, b) < x; }) -
                                near_.begin());
           };
           add(key(xm[b] - shift - support), key(xm[b] - shift + support), shift);
@@ -139,6 +159,15 @@ class MorrisWall final : public Boundary {
     }
   }
 
+  // The mirror points of the walls this rank owns, along `axis`.
+  void reach(const Halo& halo, std::span<const char> halo_owned, int axis, std::vector<double>& out) const override {
+    if (!mirror_) return;
+    const int D = scene_->dimension;
+    for (const auto& w : walls_)
+      if (halo_owned.empty() || halo_owned[w.index] != 0)
+        out.push_back(axis == axis_ ? mirror_point(w) : halo.position[w.index * D + axis]);
+  }
+
  private:
   // A wall particle: its halo index, its depth beyond the wall line, the lattice volume it
   // stands for and its set-up mass.
@@ -146,6 +175,8 @@ class MorrisWall final : public Boundary {
     std::size_t index;
     double depth, volume, mass;
   };
+  // Its mirror point's coordinate along the wall's axis: depth d inside the wall line.
+  double mirror_point(const WallParticle& w) const { return plane_ - outward() * w.depth; }
   using Shape = double (*)(double);
   static Shape with_kernel_shape(const PhysicsParameters& p) {
     switch (p.dimension) {

@@ -41,6 +41,7 @@ SphSystem::SphSystem(PhysicsParameters params, ParticleConstants constants, Stat
   for (std::size_t k = 0; k < halo_.size(); ++k)
     if (halo_.kind[k] == ParticleKind::morris) morris_halo_.push_back(k);
   layout_.n_wall = morris_halo_.size();
+  all_walls_ = morris_halo_;
   layout_.n_alpha = params_.scheme.viscosity_switch ? layout_.n : 0;
   if (params_.scheme.modern() && halo_.size() != 0)
     throw std::invalid_argument("SphSystem: the modern scheme (sph.scheme) does not take wall particles yet");
@@ -110,6 +111,7 @@ int SphSystem::check_state(double t, const double* y) {
                                    : "internal energy " + std::to_string(ene) + " < 0";
     if (!std::isfinite(rho) || !std::isfinite(ene)) why = "non-finite density or energy";
     failure_ = RhsFailure{t, halo_.id[morris_halo_[k]], why + " (Morris wall particle)"};
+    failure_order_ = static_cast<long long>(morris_halo_[k]);
     return 1;
   }
   const std::size_t n = layout_.n;
@@ -139,6 +141,7 @@ int SphSystem::check_state(double t, const double* y) {
     const double a = v.alpha(i);
     if (a >= 0.0 && std::isfinite(a)) continue;
     failure_ = RhsFailure{t, particles_.id[i], "viscosity switch alpha " + std::to_string(a) + " (must be finite and >= 0)"};
+    failure_order_ = -1;
     return 1;
   }
   if (min_rho > 0.0 && min_e >= 0.0 && zero == 0.0) return 0;
@@ -156,6 +159,7 @@ int SphSystem::check_state(double t, const double* y) {
                                            : "non-finite position, velocity, density or energy";
     if (!std::isfinite(rho[bad]) || !std::isfinite(ene[bad])) why = "non-finite density or energy";
     failure_ = RhsFailure{t, particles_.id[bad], why};
+    failure_order_ = static_cast<long long>(halo_.size()) + particles_.id[bad];
     return 1;
   }
   return 0;
@@ -173,7 +177,7 @@ int SphSystem::evaluate(double t, const double* y, double* ydot) {
   }
   StepLimits limits;
   touched_.clear();
-  boundary::Evaluation ev{params_, v, kinds_, particles_.mass, {}, halo_, dv, limits, touched_};
+  boundary::Evaluation ev{params_, v, kinds_, particles_.mass, {}, halo_, dv, limits, touched_, nullptr, {}, {}};
   each_boundary(ev, &boundary::Boundary::prepare);
 
   hydro::PairInput in = halo_input();
@@ -242,21 +246,42 @@ std::vector<double> state_of(const parallel::LocalParticles& p, int D) {
 // agreed by every rank.
 int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
   const auto t0 = Clock::now();
-  if (const int flag = domain_->agree_failure(check_state(t, y), failure_); flag != 0) return flag;
+  failure_order_ = -1;
+  const int checked = check_state(t, y);
+  if (const int flag = domain_->agree_failure(checked, failure_, checked ? failure_order_ : -1); flag != 0) return flag;
   const std::size_t nh = halo_.size();
-  const parallel::Domain::Combined& c = domain_->exchange(local_particles(y), halo_.position.data(), nh);
-  const auto t_work = Clock::now();
   const ConstStateView v(y, layout_);
   const StateView dv(ydot, layout_);
+  // The Morris walls this rank owns: their ρ and E (the state's), and the points whose
+  // neighbourhoods their sums and mirror values read (the halo covers them).
+  reach_.clear();
+  for (std::size_t k = 0; k < morris_halo_.size(); ++k) {
+    halo_.density[morris_halo_[k]] = v.wall_rho(k);
+    halo_.energy[morris_halo_[k]] = v.wall_e(k);
+    reach_.push_back(halo_.position[morris_halo_[k] * params_.dimension + domain_->axis()]);
+  }
+  for (const auto& b : boundaries_) b->reach(halo_, halo_owned_, domain_->axis(), reach_);
+  const parallel::Domain::Combined& c = domain_->exchange(local_particles(y), halo_.position.data(), nh, reach_);
+  const auto t_work = Clock::now();
   StepLimits limits;
   touched_.clear();
-  boundary::Evaluation ev{params_, v, kinds_, particles_.mass, {}, halo_, dv, limits, touched_};
+  const parallel::LocalParticles& cp = c.copies;
+  const boundary::GasCopies gas_copies{cp.position.data(), cp.velocity.data(), cp.density.data(), cp.mass.data(),
+                                       cp.id.data(), cp.size()};
+  boundary::Evaluation ev{params_, v, kinds_, particles_.mass, {}, halo_, dv, limits, touched_,
+                          &gas_copies, particles_.id, halo_owned_};
   each_boundary(ev, &boundary::Boundary::prepare);
+  double shared = 0.0;  // seconds in share_walls: communication, with its waits, not work
+  if (!all_walls_.empty()) {
+    const auto t_share = Clock::now();
+    share_walls();
+    shared = std::chrono::duration<double>(Clock::now() - t_share).count();
+    domain_->add_communication(shared);
+  }
   // The read-only block: the walls (the same on every rank), then the other ranks' copies; the
   // state block: this rank's particles, read and written in place. Each particle's key is its
   // index in the serial run's sums — the walls' own, then the wall count plus the id (a gas-only
   // state's index) — so every cell lists its particles in the serial order.
-  const parallel::LocalParticles& cp = c.copies;
   const std::size_t nc = cp.size(), n = layout_.n, nb = nh + nc;
   auto block = [&](std::vector<double>& out, const std::vector<double>& walls, const std::vector<double>& copies) {
     out.resize(walls.size() + copies.size());
@@ -272,7 +297,9 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
   mask_.resize(nb + n);
   for (std::size_t k = 0; k < nh; ++k) {
     key_[k] = static_cast<std::int64_t>(k);
-    mask_[k] = limit_mask_[k];  // the walls' criteria (update_limit_mask)
+    // The walls' criteria (update_limit_mask); a Morris wall's only where it is owned (its sums
+    // are whole there).
+    mask_[k] = halo_.kind[k] == ParticleKind::morris && !halo_owned_[k] ? std::uint8_t{hydro::limit_none} : limit_mask_[k];
   }
   for (std::size_t j = 0; j < nc; ++j) {
     key_[nh + j] = static_cast<std::int64_t>(nh) + cp.id[j];
@@ -306,6 +333,12 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
   out.dvelocity = dv.velocities().data();
   out.ddensity = dv.densities().data();
   out.denergy = dv.energies().data();
+  if (!morris_halo_.empty()) {  // the sums of the walls this rank owns
+    halo_drho_.resize(nb);
+    halo_dene_.resize(nb);
+    out.halo_ddensity = halo_drho_.data();
+    out.halo_denergy = halo_dene_.data();
+  }
   int flag = 0;
   try {
     pairs_->evaluate(in, out, threads_);
@@ -313,10 +346,15 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
     failure_ = RhsFailure{t, -1, e.what()};
     flag = -1;
   }
-  domain_->add_work(std::chrono::duration<double>(Clock::now() - t_work).count());
+  domain_->add_work(std::chrono::duration<double>(Clock::now() - t_work).count() - shared);
   if ((flag = domain_->agree_failure(flag, failure_)) != 0) return flag;
-  // The walls' laws on this rank's gas (the repulsion (25) of Monaghan walls), then (22)–(24)
-  // over every rank's particles: minima, exact in any order.
+  // The Morris walls' ρ and E by (7)–(8); the walls' laws on this rank's gas (the repulsion
+  // (25) of Monaghan walls), then (22)–(24) over every rank's particles: minima, exact in any
+  // order.
+  for (std::size_t k = 0; k < morris_halo_.size(); ++k) {
+    dv.wall_rho(k) = halo_drho_[morris_halo_[k]];
+    dv.wall_e(k) = halo_dene_[morris_halo_[k]];
+  }
   limits = out.limits;
   each_boundary(ev, &boundary::Boundary::apply);
   limit_touched(dv, limits);
@@ -327,33 +365,110 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
   return 0;
 }
 
+// Every rank's owned Morris walls' ρ, E, and the velocity and mass their prepare gave them, to
+// every rank (the walls of other ranks in this rank's sums).
+void SphSystem::share_walls() {
+  const int D = params_.dimension;
+  const std::size_t rs = 3 + static_cast<std::size_t>(D);
+  wall_share_.clear();
+  for (const std::size_t w : morris_halo_) {
+    wall_share_.push_back(halo_.density[w]);
+    wall_share_.push_back(halo_.energy[w]);
+    wall_share_.push_back(halo_.mass[w]);
+    for (int d = 0; d < D; ++d) wall_share_.push_back(halo_.velocity[w * D + d]);
+  }
+  const std::vector<double> all = domain_->all_gather(wall_share_);
+  std::size_t r = 0;
+  for (const auto& walls : walls_of_rank_)
+    for (const std::size_t k : walls) {
+      const std::size_t w = all_walls_[k];
+      halo_.density[w] = all[r];
+      halo_.energy[w] = all[r + 1];
+      halo_.mass[w] = all[r + 2];
+      for (int d = 0; d < D; ++d) halo_.velocity[w * D + d] = all[r + 3 + d];
+      r += rs;
+    }
+}
+
+// The Morris walls' owners after the cuts (the rank whose slab holds the wall): this rank's
+// wall block and which halo particles it owns.
+void SphSystem::own_walls() {
+  const int D = params_.dimension, P = domain_->communicator().size();
+  walls_of_rank_.assign(static_cast<std::size_t>(P), {});
+  morris_halo_.clear();
+  halo_owned_.assign(halo_.size(), 0);
+  for (std::size_t k = 0; k < all_walls_.size(); ++k) {
+    const std::size_t w = all_walls_[k];
+    const int q = domain_->owner(halo_.position[w * D + domain_->axis()]);
+    walls_of_rank_[static_cast<std::size_t>(q)].push_back(k);
+    if (q == domain_->communicator().rank()) {
+      morris_halo_.push_back(w);
+      halo_owned_[w] = 1;
+    }
+  }
+  layout_.n_wall = morris_halo_.size();
+}
+
+// Every Morris wall's ρ (the first total_wall_count() values) and E (the next), in the serial
+// block's order, on every rank, from the ranks' wall blocks of y.
+std::vector<double> SphSystem::walls_everywhere(const double* y) const {
+  const ConstStateView v(y, layout_);
+  std::vector<double> mine;
+  for (std::size_t k = 0; k < layout_.n_wall; ++k) {
+    mine.push_back(v.wall_rho(k));
+    mine.push_back(v.wall_e(k));
+  }
+  const std::vector<double> all = domain_->all_gather(mine);
+  const std::size_t W = all_walls_.size();
+  std::vector<double> walls(2 * W);
+  std::size_t r = 0;
+  for (const auto& ws : walls_of_rank_)
+    for (const std::size_t k : ws) {
+      walls[k] = all[r++];
+      walls[W + k] = all[r++];
+    }
+  return walls;
+}
+
 parallel::ParticleView SphSystem::local_particles(const double* y) const {
   const ConstStateView v(y, layout_);
   return parallel::ParticleView{v.positions().data(), v.velocities().data(), v.densities().data(),
                                 v.energies().data(),  particles_.mass.data(), particles_.id.data(), layout_.n};
 }
 
-// This rank's particles become `p`; returns their state.
-std::vector<double> SphSystem::adopt(const parallel::LocalParticles& p) {
+// This rank's particles become `p`, and its Morris walls those its slab holds (`walls`: every
+// wall's ρ then E); returns their state.
+std::vector<double> SphSystem::adopt(const parallel::LocalParticles& p, std::span<const double> walls) {
   const int D = params_.dimension;
   particles_.mass = p.mass;
   particles_.id = p.id;
   kinds_.assign(p.size(), ParticleKind::gas);
   owners_.assign(p.size(), -1);
   layout_.n = p.size();
+  own_walls();
   update_limit_mask();
-  return state_of(p, D);
+  std::vector<double> y = state_of(p, D);  // the gas; then the wall block
+  const std::size_t W = all_walls_.size();
+  y.resize(layout_.size());
+  const StateView w(y.data(), layout_);
+  for (std::size_t k = 0; k < morris_halo_.size(); ++k) {
+    const std::size_t g = walls_of_rank_[static_cast<std::size_t>(domain_->communicator().rank())][k];
+    w.wall_rho(k) = walls[g];
+    w.wall_e(k) = walls[W + g];
+  }
+  return y;
 }
 
 std::vector<double> SphSystem::distribute(const parallel::Communicator& comm, std::span<const double> y) {
   // Monaghan walls: their particles are fixed and read-only (every rank keeps them all) and
-  // their repulsion acts on each rank's own gas. The other kinds' particles follow the gas.
+  // their repulsion acts on each rank's own gas. Morris walls: every rank holds their positions,
+  // each wall's ρ and E are its owner's (own_walls). The other kinds' particles follow the gas.
   for (const auto& b : boundaries_)
-    if (b->kind() != BoundaryKind::monaghan)
-      throw std::invalid_argument("runs on more than one rank take free, periodic and Monaghan wall sides only so far "
-                                  "(issue 13): Morris walls, inflow, outflow and re-entry need their boundary "
+    if (b->kind() != BoundaryKind::monaghan && b->kind() != BoundaryKind::morris)
+      throw std::invalid_argument("runs on more than one rank take free, periodic, Monaghan and Morris wall sides "
+                                  "only so far (issue 13): inflow, outflow and re-entry need their boundary "
                                   "particles exchanged too");
-  if (layout_.n_wall != 0 || std::any_of(kinds_.begin(), kinds_.end(), [](ParticleKind k) { return k != ParticleKind::gas; }))
+  if (std::any_of(kinds_.begin(), kinds_.end(), [](ParticleKind k) { return k != ParticleKind::gas; }))
     throw std::invalid_argument("distribute: boundary particles in the state (issue 13: not yet across ranks)");
   if (params_.scheme.modern() || layout_.n_alpha != 0)
     throw std::invalid_argument("runs on more than one rank take the paper's scheme only so far (issue 13): "
@@ -361,22 +476,38 @@ std::vector<double> SphSystem::distribute(const parallel::Communicator& comm, st
   if (y.size() != layout_.size())
     throw std::invalid_argument("distribute: the state has " + std::to_string(y.size()) + " values, the system " +
                                 std::to_string(layout_.size()));
+  const ConstStateView v(y.data(), layout_);
+  std::vector<double> walls(v.wall_densities().begin(), v.wall_densities().end());
+  walls.insert(walls.end(), v.wall_energies().begin(), v.wall_energies().end());
   domain_ = std::make_unique<parallel::Domain>(comm, params_.dimension, params_.wraps, params_.domain_min,
                                                params_.domain_max, params_.support_radius());
-  return adopt(domain_->decompose(local_particles(y.data())));
+  return adopt(domain_->decompose(local_particles(y.data())), walls);
 }
 
 std::optional<std::vector<double>> SphSystem::migrate(std::span<const double> y) {
   if (!domain_) return std::nullopt;
   auto next = domain_->migrate(local_particles(y.data()));
   if (!next) return std::nullopt;
-  return adopt(*next);
+  // The cuts may have moved: the walls go to their slabs' ranks too.
+  const std::vector<double> walls = all_walls_.empty() ? std::vector<double>{} : walls_everywhere(y.data());
+  return adopt(*next, walls);
 }
 
 std::pair<ParticleConstants, std::vector<double>> SphSystem::gather(std::span<const double> y) const {
   const parallel::LocalParticles all = domain_ ? domain_->gather(local_particles(y.data()))
                                                : parallel::to_particles(local_particles(y.data()), params_.dimension);
-  return {ParticleConstants{all.mass, all.id}, state_of(all, params_.dimension)};
+  std::vector<double> state = state_of(all, params_.dimension);
+  if (!all_walls_.empty()) {  // the layout's wall block: every wall's ρ, then E
+    if (domain_) {
+      const std::vector<double> walls = walls_everywhere(y.data());
+      if (domain_->communicator().is_root()) state.insert(state.end(), walls.begin(), walls.end());
+    } else {
+      const ConstStateView v(y.data(), layout_);
+      state.insert(state.end(), v.wall_densities().begin(), v.wall_densities().end());
+      state.insert(state.end(), v.wall_energies().begin(), v.wall_energies().end());
+    }
+  }
+  return {ParticleConstants{all.mass, all.id}, state};
 }
 
 // prepare or apply of every boundary, each with the state particles it owns.

@@ -207,6 +207,7 @@ void Domain::cut(std::vector<double> xs, const std::vector<double>& weights) {
   auto w = [&](std::size_t k) { return weights.empty() ? 1.0 : weights[order[k]]; };
   double total = 0.0;
   for (std::size_t k = 0; k < n; ++k) total += w(k);
+  ++cuts_version_;
   cuts_.assign(static_cast<std::size_t>(P) + 1, 0.0);
   cuts_.front() = -std::numeric_limits<double>::infinity();
   cuts_.back() = std::numeric_limits<double>::infinity();
@@ -233,7 +234,8 @@ LocalParticles Domain::decompose(const ParticleView& all) {
 }
 
 template <int D>
-void Domain::halo_ranges(const ParticleView& own, const Combined& c, std::vector<std::vector<double>>& send) {
+void Domain::halo_ranges(const ParticleView& own, std::span<const double> reach, const Combined& c,
+                         std::vector<std::vector<double>>& send) {
   CellList<D>* g;
   if constexpr (D == 1) g = &grid1_;
   else if constexpr (D == 2) g = &grid2_;
@@ -256,6 +258,11 @@ void Domain::halo_ranges(const ParticleView& own, const Combined& c, std::vector
     cell[i] = static_cast<long long>(grid.cell_coordinate(axis_, own.position[i * D + axis_]));
     range[0] = std::min(range[0], cell[i]);
     range[1] = std::max(range[1], cell[i]);
+  }
+  for (const double x : reach) {
+    const auto r = static_cast<long long>(grid.cell_coordinate(axis_, x));
+    range[0] = std::min(range[0], r);
+    range[1] = std::max(range[1], r);
   }
   const int P = comm_.size();
   std::vector<long long> ranges(2 * static_cast<std::size_t>(P));
@@ -284,7 +291,8 @@ void Domain::halo_ranges(const ParticleView& own, const Combined& c, std::vector
   }
 }
 
-const Domain::Combined& Domain::exchange(const ParticleView& own, const double* fixed, std::size_t n_fixed) {
+const Domain::Combined& Domain::exchange(const ParticleView& own, const double* fixed, std::size_t n_fixed,
+                                         std::span<const double> reach) {
   const auto t0 = Clock::now();
   const int D = dimension_, P = comm_.size();
   Combined& c = combined_;
@@ -319,15 +327,26 @@ const Domain::Combined& Domain::exchange(const ParticleView& own, const double* 
   c.extent_n = static_cast<std::size_t>(n_all);
 
   send_.resize(static_cast<std::size_t>(P));
-  if (D == 1) halo_ranges<1>(own, c, send_);
-  if (D == 2) halo_ranges<2>(own, c, send_);
-  if (D == 3) halo_ranges<3>(own, c, send_);
+  if (D == 1) halo_ranges<1>(own, reach, c, send_);
+  if (D == 2) halo_ranges<2>(own, reach, c, send_);
+  if (D == 3) halo_ranges<3>(own, reach, c, send_);
   const std::vector<double> received = all_to_all(comm_, send_, stats_.bytes_sent);
   c.copies = sorted_records(received, D);
   ++stats_.evaluations;
   stats_.halo_particles += static_cast<long long>(c.copies.size());
   stats_.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
   return c;
+}
+
+std::vector<double> Domain::all_gather(std::span<const double> mine) const {
+  const int P = comm_.size();
+  const int m = as_count(mine.size());
+  std::vector<int> counts(static_cast<std::size_t>(P)), displs(static_cast<std::size_t>(P) + 1, 0);
+  MPI_Allgather(&m, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_.mpi_comm());
+  for (int q = 0; q < P; ++q) displs[q + 1] = displs[q] + counts[q];
+  std::vector<double> all(static_cast<std::size_t>(displs[P]));
+  MPI_Allgatherv(mine.data(), m, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, comm_.mpi_comm());
+  return all;
 }
 
 double Domain::imbalance(double local) const {
@@ -429,28 +448,29 @@ LocalParticles Domain::gather(const ParticleView& own) const {
   return comm_.is_root() ? sorted_records(all, D) : LocalParticles{};
 }
 
-int Domain::agree_failure(int flag, std::optional<RhsFailure>& failure) const {
+int Domain::agree_failure(int flag, std::optional<RhsFailure>& failure, long long order) const {
   const int P = comm_.size();
-  // Per rank: its flag and the id of its failing particle (LLONG_MAX − 1: none named).
-  long long mine[2] = {flag, flag == 0 ? LLONG_MAX : failure && failure->particle_id >= 0 ? failure->particle_id
-                                                                                           : LLONG_MAX - 1};
-  std::vector<long long> all(2 * static_cast<std::size_t>(P));
-  MPI_Allgather(mine, 2, MPI_LONG_LONG, all.data(), 2, MPI_LONG_LONG, comm_.mpi_comm());
+  // Per rank: its flag, the place of its failing particle in the serial check (LLONG_MAX − 1:
+  // none named) and that particle's id.
+  const long long id = failure && failure->particle_id >= 0 ? failure->particle_id : LLONG_MAX - 1;
+  long long mine[3] = {flag, flag == 0 ? LLONG_MAX : order >= 0 ? order : id, id};
+  std::vector<long long> all(3 * static_cast<std::size_t>(P));
+  MPI_Allgather(mine, 3, MPI_LONG_LONG, all.data(), 3, MPI_LONG_LONG, comm_.mpi_comm());
   int result = 0, from = -1;
   for (int q = 0; q < P; ++q) {
-    const long long f = all[2 * q];
+    const long long f = all[3 * q];
     if (f == 0) continue;
     if (f < 0 && result >= 0) result = -1;
     if (f > 0 && result == 0) result = 1;
-    if (from < 0 || all[2 * q + 1] < all[2 * from + 1]) from = q;
+    if (from < 0 || all[3 * q + 1] < all[3 * from + 1]) from = q;
   }
   if (result == 0) return 0;
   std::string reason = failure ? failure->reason : std::string();
   double time = failure ? failure->time : 0.0;
   comm_.broadcast(reason, from);
   comm_.broadcast(std::span<double>(&time, 1), from);
-  const long long id = all[2 * from + 1];
-  failure = RhsFailure{time, id >= LLONG_MAX - 1 ? -1 : static_cast<std::int64_t>(id), reason};
+  const long long named = all[3 * from + 2];
+  failure = RhsFailure{time, named >= LLONG_MAX - 1 ? -1 : static_cast<std::int64_t>(named), reason};
   return result;
 }
 
@@ -463,10 +483,13 @@ Domain::Domain(Communicator, int, std::array<bool, 3>, std::array<double, 3>, st
 int Domain::owner(double) const { return 0; }
 void Domain::cut(std::vector<double>, const std::vector<double>&) {}
 LocalParticles Domain::decompose(const ParticleView& all) { return to_particles(all, dimension_); }
-const Domain::Combined& Domain::exchange(const ParticleView&, const double*, std::size_t) { return combined_; }
+const Domain::Combined& Domain::exchange(const ParticleView&, const double*, std::size_t, std::span<const double>) {
+  return combined_;
+}
+std::vector<double> Domain::all_gather(std::span<const double> mine) const { return {mine.begin(), mine.end()}; }
 std::optional<LocalParticles> Domain::migrate(const ParticleView&) { return std::nullopt; }
 LocalParticles Domain::gather(const ParticleView& own) const { return to_particles(own, dimension_); }
-int Domain::agree_failure(int flag, std::optional<RhsFailure>&) const { return flag; }
+int Domain::agree_failure(int flag, std::optional<RhsFailure>&, long long) const { return flag; }
 double Domain::imbalance(double) const { return 1.0; }
 
 #endif

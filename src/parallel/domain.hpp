@@ -61,7 +61,7 @@ struct ExchangeStats {
   long long halo_particles = 0;  // copies received by this rank
   long long bytes_sent = 0;
   long long migrations = 0, migrated_particles = 0, rebalances = 0;
-  double seconds = 0.0;       // in the exchange and the migration (packing, MPI with its waits, merging)
+  double seconds = 0.0;       // in the exchange, the Morris walls' fields and the migration (packing, MPI with its waits, merging)
   double work_seconds = 0.0;  // the Rhs's own work on this rank (the pair loop and around it)
 };
 
@@ -87,7 +87,19 @@ class Domain {
     std::array<double, 3> extent_lo{}, extent_hi{};
     std::size_t extent_n = 0;
   };
-  const Combined& exchange(const ParticleView& own, const double* fixed = nullptr, std::size_t n_fixed = 0);
+  // `reach`: coordinates along axis() of other points whose neighbourhoods this rank reads (its
+  // Morris walls and their mirror points): the halo covers their cells as it covers its own
+  // particles'.
+  const Combined& exchange(const ParticleView& own, const double* fixed = nullptr, std::size_t n_fixed = 0,
+                           std::span<const double> reach = {});
+
+  // The rank that owns a point of coordinate x along axis() (wrapped on a periodic axis), and a
+  // count that changes whenever the cuts move.
+  int owner(double x) const;
+  long long cuts_version() const { return cuts_version_; }
+
+  // Every rank's `mine`, concatenated in rank order, on every rank.
+  std::vector<double> all_gather(std::span<const double> mine) const;
 
   // Between steps: when some particle is a kernel support past its rank's slab (or the counts
   // are out of balance: the cuts move first), every particle to the rank that owns its position
@@ -102,7 +114,9 @@ class Domain {
   // and `failure` its reason. Returns the same flag on every rank (unrecoverable if any rank's
   // is, else recoverable if any is, else 0); `failure` becomes, on every rank, that of the
   // failing rank with the lowest particle id (ranks whose particles are all fine learn why).
-  int agree_failure(int flag, std::optional<RhsFailure>& failure) const;
+  // `order`: the failing particle's place in the serial run's check (the lowest wins; −1: its
+  // id's).
+  int agree_failure(int flag, std::optional<RhsFailure>& failure, long long order = -1) const;
 
   const ExchangeStats& stats() const { return stats_; }
   // The Rhs's own work on this rank (seconds, waits excluded): what the cuts balance.
@@ -110,14 +124,16 @@ class Domain {
     work_since_recut_ += seconds;
     stats_.work_seconds += seconds;
   }
+  // Time the Rhs spent in other communication (the Morris walls' fields), for `sphark run -v`.
+  void add_communication(double seconds) { stats_.seconds += seconds; }
   // A per-rank quantity's largest over its mean (`sphark run -v`: particles, work).
   double imbalance(double local) const;
 
  private:
-  int owner(double x) const;
   void cut(std::vector<double> coordinates, const std::vector<double>& weights);
   template <int D>
-  void halo_ranges(const ParticleView& own, const Combined& c, std::vector<std::vector<double>>& send);
+  void halo_ranges(const ParticleView& own, std::span<const double> reach, const Combined& c,
+                   std::vector<std::vector<double>>& send);
 
   Communicator comm_;
   int dimension_, axis_ = 0;
@@ -125,6 +141,7 @@ class Domain {
   std::array<double, 3> lo_, hi_;
   double support_;
   std::vector<double> cuts_;  // size + 1 bounds along axis_
+  long long cuts_version_ = 0;
   CellList<1> grid1_;
   CellList<2> grid2_;
   CellList<3> grid3_;

@@ -11,8 +11,8 @@ set changes).
 
 decomposed_CASE_METHOD (step 2, domain decomposition): on 2, 3 and 4 ranks (oversubscribed) every
 snapshot is bitwise that of the plain run — rk2 and ARKODE fixed-step, shock_tube_2d,
-galactic_disk_2d, sound_wave_1d (a periodic seam between ranks) and wall_monaghan_2d (walls), rk2
-on shock_tube_3d —; the diagnostics' times, steps and evaluations are the same and their
+galactic_disk_2d, sound_wave_1d (a periodic seam between ranks), wall_monaghan_2d and
+wall_morris_2d (walls), rk2 on shock_tube_3d —; the diagnostics' times, steps and evaluations are the same and their
 totals equal to round-off (summed over ranks in another order). decomposed_shock_tube_2d_adaptive:
 adaptive ARKODE and CVODE, whose norms are sums over ranks (and which restart when particles
 migrate), agree with the plain run to their tolerance.
@@ -20,7 +20,7 @@ migrate), agree with the plain run to their tolerance.
 failure_np3: a run that blows up (K = 1.9) stops every rank with the plain run's one message and
 exit 1, its snapshots (the last accepted state last) bitwise the plain run's.
 restart_across_rank_counts: a file written on 3 ranks restarts on 2 and on one process, bitwise
-the uninterrupted run. rank_killed: rank 1 of 2 killed mid-run: the job ends, the file opens with
+the uninterrupted run (shock_tube_2d; wall_morris_2d, whose walls' ρ and E change owners). rank_killed: rank 1 of 2 killed mid-run: the job ends, the file opens with
 every snapshot complete. refused_np2: on 2 ranks every command but run, a case with walls and an
 output that cannot be written end with one message, their exit status, no file written, within
 a timeout (no rank waits for another).
@@ -142,6 +142,10 @@ DECOMPOSED = {
     # Monaghan walls at both ends (their particles on every rank, the repulsion (25) on each
     # rank's gas): to t = 0.4 (853 steps).
     "wall_monaghan_2d": ["--set", "output.times=[0.2, 0.4]"],
+    # Morris walls at both ends, owned by the first and the last rank (their ρ and E in its
+    # state, their mirror values from its gas and the copies, shared with every rank each Rhs):
+    # to t = 0.4 (853 steps; the rarefaction has lowered the left wall's densities to 0.92).
+    "wall_morris_2d": ["--set", "output.times=[0.2, 0.4]"],
 }
 DECOMPOSED_METHODS = {"shock_tube_3d": ("rk2",)}
 DIAGNOSTICS_EXACT = ("time", "dt", "step")
@@ -269,30 +273,33 @@ def test_restart_across_rank_counts(tmp):
     # A file written on 3 ranks restarts on 2 (and on one process): each continuation's last
     # snapshot is bitwise that of the one uninterrupted plain run (rk2 and ARKODE fixed-step keep
     # no history; the snapshot holds the unwrapped positions of the periodic axis: docs/output.md).
-    case = os.path.join(SRC, "cases", "shock_tube_2d.toml")
-    for method in ("rk2", "arkode_fixed"):
+    # wall_morris_2d: the Morris walls' ρ and E (the file's boundary group) go back to the ranks
+    # that own them on the new count.
+    runs = [("shock_tube_2d", "rk2", 0.01), ("shock_tube_2d", "arkode_fixed", 0.01), ("wall_morris_2d", "rk2", 0.1)]
+    for case_name, method, t1 in runs:
+        case = os.path.join(SRC, "cases", case_name + ".toml")
         base_args = ["run", case, "--threads", "1", "-q", "-f"] + METHODS[method]
-        full = ["--set", "output.times=[0.01, 0.02]"]
+        full = ["--set", "output.times=[%r, %r]" % (t1, 2 * t1)]
         for args, ranks in [(base_args + full + ["-o", "full.h5"], None),
-                            (base_args + ["--set", "output.times=[0.01]", "-o", "np3.h5"], 3),
+                            (base_args + ["--set", "output.times=[%r]" % t1, "-o", "np3.h5"], 3),
                             (base_args + full + ["--restart", "np3.h5", "-o", "np2.h5"], 2),
                             (base_args + full + ["--restart", "np3.h5", "-o", "np1.h5"], None)]:
             code, _, err = command(args, tmp, ranks=ranks)
             if code != 0:
-                fail("%s %s on %s ranks: exit %d: %s" % (method, args[-1], ranks or 1, code, err))
+                fail("%s %s %s on %s ranks: exit %d: %s" % (case_name, method, args[-1], ranks or 1, code, err))
         a, _ = snapshots(os.path.join(tmp, "full.h5"))
         last = sorted(a, key=lambda k: (len(k), k))[-1]
         for out in ("np2.h5", "np1.h5"):
             b, _ = snapshots(os.path.join(tmp, out))
             lb = sorted(b, key=lambda k: (len(k), k))[-1]
             if a[last]["@time"] != b[lb]["@time"] or sorted(a[last]) != sorted(b[lb]):
-                fail("%s %s: last snapshot t = %r, the full run's %r" % (method, out, b[lb]["@time"], a[last]["@time"]))
+                fail("%s %s %s: last snapshot t = %r, the full run's %r" % (case_name, method, out, b[lb]["@time"], a[last]["@time"]))
                 continue
             bad = [n for n in a[last] if not same(a[last][n], b[lb][n])]
             if bad:
-                fail("%s %s: the last snapshot differs from the uninterrupted run's in %s" % (method, out, bad))
-        print("%s: written on 3 ranks, restarted on 2 and on 1: last snapshot (t = %g) bitwise the uninterrupted run's"
-              % (method, a[last]["@time"]))
+                fail("%s %s %s: the last snapshot differs from the uninterrupted run's in %s" % (case_name, method, out, bad))
+        print("%s %s: written on 3 ranks, restarted on 2 and on 1: last snapshot (t = %g, %d datasets) bitwise the "
+              "uninterrupted run's" % (case_name, method, a[last]["@time"], len(a[last])))
 
 
 def rank_pid(parent, rank):
@@ -372,8 +379,8 @@ def test_refused_np2(tmp):
         "compare": (["compare", "first.h5"], 2, "only `sphark run` is domain-decomposed"),
         "bench rhs": (["bench", "rhs", "--dims", "1"], 2, "only `sphark run` is domain-decomposed"),
         "--version": (["--version"], 2, "only `sphark run` is domain-decomposed"),
-        "run wall_morris_2d": (["run", os.path.join(SRC, "cases", "wall_morris_2d.toml"), "-o", "np2.h5"], 2,
-                               "free, periodic and Monaghan wall sides only so far"),
+        "run channel_subsonic_2d": (["run", os.path.join(SRC, "cases", "channel_subsonic_2d.toml"), "-o", "np2.h5"], 2,
+                                    "free, periodic, Monaghan and Morris wall sides only so far"),
         "run -o /nonexistent/x.h5": (["run", case, "-o", "/nonexistent/dir/x.h5"], 3, "does not exist"),
     }
     for label, (args, status, text_expected) in commands.items():

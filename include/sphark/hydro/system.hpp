@@ -163,6 +163,8 @@ class SphSystem final : public OdeSystem {
   // The read-only boundary particles (walls), as the last evaluation saw them.
   const Halo& halo() const { return halo_; }
   bool has_boundaries() const { return !boundaries_.empty(); }
+  // Morris wall particles of the whole system (the state's wall block holds this rank's).
+  std::size_t total_wall_count() const { return all_walls_.size(); }
 
   // p of the equation of state (10), for output.
   double pressure(double density, double energy) const { return params_.eos.pressure(density, energy); }
@@ -190,17 +192,17 @@ class SphSystem final : public OdeSystem {
   // Domain decomposition over the ranks of `comm` (issue 13; src/parallel/domain.hpp): keeps
   // this rank's share of the particles of `y` — the whole set-up's state, the same on every
   // rank — and returns its state; the Rhs then exchanges halo copies with the other ranks, and
-  // its step limits are global. Gas with free, periodic and Monaghan wall sides, the paper's
-  // scheme (std::invalid_argument otherwise: boundary particles in the state or that follow the
-  // gas, the modern scheme). Collective, like everything below.
+  // its step limits are global. Gas with free, periodic, Monaghan and Morris wall sides, the
+  // paper's scheme (std::invalid_argument otherwise: boundary particles that follow the gas,
+  // the modern scheme). Collective, like everything below.
   std::vector<double> distribute(const parallel::Communicator& comm, std::span<const double> y);
   bool distributed() const { return domain_ != nullptr; }
   const parallel::Domain* domain() const { return domain_.get(); }
   // Between steps: each particle to the rank that owns its position now. This rank's new state,
   // or nothing when no particle changed rank (the same on every rank).
   std::optional<std::vector<double>> migrate(std::span<const double> y);
-  // Every rank's particles on rank 0, in id order: their constants and state (a gas-only
-  // system's layout); empty on the other ranks.
+  // Every rank's particles on rank 0, in id order: their constants and state (the layout of the
+  // gas and every Morris wall, total_wall_count()); empty on the other ranks.
   std::pair<ParticleConstants, std::vector<double>> gather(std::span<const double> y) const;
 
  private:
@@ -209,7 +211,6 @@ class SphSystem final : public OdeSystem {
   void each_boundary(boundary::Evaluation& ev, void (boundary::Boundary::*hook)(boundary::Evaluation&));
   hydro::PairInput halo_input() const;
   parallel::ParticleView local_particles(const double* y) const;
-  std::vector<double> adopt(const parallel::LocalParticles& p);
 
   void rebuild(const std::vector<boundary::ParticleRecord>& ps);
   std::string side_name(std::size_t b) const;
@@ -225,6 +226,7 @@ class SphSystem final : public OdeSystem {
   std::vector<std::unique_ptr<boundary::Boundary>> boundaries_;
   std::vector<std::vector<std::size_t>> owned_;  // per boundary: the state particles it owns
   std::vector<std::size_t> morris_halo_;         // halo index of each wall-block entry
+  std::vector<std::size_t> all_walls_;           // halo index of every Morris wall, the serial block's order
   std::unique_ptr<hydro::PairLoop> pairs_;
   std::vector<std::uint8_t> limit_mask_;         // per pair-sum index: criteria (23)/(24) it bounds
   std::vector<double> halo_drho_, halo_dene_;    // the pair sums of the halo particles
@@ -237,6 +239,17 @@ class SphSystem final : public OdeSystem {
   std::vector<double> b_position_, b_velocity_, b_density_, b_energy_, b_mass_;
   std::vector<std::int64_t> key_;
   std::vector<std::uint8_t> mask_;
+  // Decomposed Morris walls: each has one owner, the rank whose slab holds it, whose state's
+  // wall block carries its ρ and E and whose Rhs makes its sums and mirror values; every rank
+  // holds all walls' positions and receives the others' fields each Rhs (share_walls).
+  std::vector<std::vector<std::size_t>> walls_of_rank_;  // per rank: its walls (indices of all_walls_)
+  std::vector<char> halo_owned_;                         // per halo particle: a Morris wall this rank owns
+  std::vector<double> reach_, wall_share_;
+  long long failure_order_ = -1;  // check_state's failing particle's place in the serial check
+  void own_walls();
+  std::vector<double> walls_everywhere(const double* y) const;
+  void share_walls();
+  std::vector<double> adopt(const parallel::LocalParticles& p, std::span<const double> walls);
 };
 
 // A system of gas particles only (tests, benchmarks, set-up); throws std::invalid_argument for

@@ -1,5 +1,6 @@
 # Install and export (issue 7): `cmake --install BUILD --prefix P` puts
-#   P/include/sphark/...            the public headers (C++ and the C API sphark.h)
+#   P/include/sphark/...            the public headers (C++ and the C API sphark.h; built with
+#                                   MPI also sphark_mpi.h)
 #   P/lib/libsphark.a (or .so)      the library
 #   P/bin/sphark                    the command
 #   P/lib/cmake/sphark/             spharkConfig.cmake, spharkConfigVersion.cmake, spharkTargets.cmake
@@ -23,8 +24,13 @@ install(TARGETS sphark EXPORT spharkTargets
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS sphark_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/sphark DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
-        FILES_MATCHING PATTERN "*.hpp" PATTERN "*.h")
+if(SPHARK_HAVE_MPI)
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/sphark DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+          FILES_MATCHING PATTERN "*.hpp" PATTERN "*.h")
+else()  # sphark_mpi.h (the C API on MPI ranks) only where it is built
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/sphark DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+          FILES_MATCHING PATTERN "*.hpp" PATTERN "*.h" PATTERN "sphark_mpi.h" EXCLUDE)
+endif()
 install(EXPORT spharkTargets NAMESPACE sphark:: FILE spharkTargets.cmake
         DESTINATION ${SPHARK_INSTALL_CMAKEDIR})
 

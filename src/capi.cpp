@@ -1,6 +1,10 @@
-// The C API (include/sphark/sphark.h) over the C++ library: every entry point catches and
-// turns exceptions into a status and a thread-local message.
+// The C API (include/sphark/sphark.h, and sphark_mpi.h when built with MPI) over the C++
+// library: every entry point catches and turns exceptions into a status and a thread-local
+// message; on several ranks the collective ones agree on any rank's failure first.
 #include "sphark/sphark.h"
+#ifdef SPHARK_HAVE_MPI
+#include "sphark/sphark_mpi.h"
+#endif
 
 #include <exception>
 #include <limits>
@@ -15,13 +19,16 @@
 #include "sphark/run.hpp"
 #include "sphark/simulation.hpp"
 #include "sphark/timestep.hpp"
+#include "parallel/every_rank.hpp"
 
 // The C handle: the scene's simulation (set-up, system, the case's integrator); the held state
 // is the simulation's.
 struct sphark_system {
   sphark::Scene scene;
+  sphark::parallel::Communicator comm;  // one process for sphark_create
   std::unique_ptr<sphark::Simulation> sim;
-  std::optional<sphark::io::SnapshotWriter> output;
+  std::optional<sphark::io::SnapshotWriter> output;  // rank 0's
+  bool output_open = false;                          // on every rank: rank 0 holds an output
   std::string failure;  // storage for sphark_rhs_failure
 };
 
@@ -62,7 +69,12 @@ bool check_system(const sphark_system* s) {
 
 extern "C" {
 
-sphark_system* sphark_create(const char* case_path, const char* const* overrides, int n_overrides) {
+namespace {
+
+// sphark_create on `comm`: each rank reads the case, and all agree on its errors before the
+// simulation's collective set-up (whose refusals are the same on every rank).
+sphark_system* create(const char* case_path, const char* const* overrides, int n_overrides,
+                      const sphark::parallel::Communicator& comm) {
   std::unique_ptr<sphark_system> s;
   const int status = guarded([&] {
     if (!case_path) return fail(SPHARK_ERR_ARGUMENT, "sphark_create: NULL case path");
@@ -70,8 +82,10 @@ sphark_system* sphark_create(const char* case_path, const char* const* overrides
     for (int i = 0; i < n_overrides; ++i)
       if (overrides && overrides[i]) sets.emplace_back(overrides[i]);
     auto sys = std::make_unique<sphark_system>();
-    sys->scene = sphark::load_scene(case_path, sets);
-    sys->sim = std::make_unique<sphark::Simulation>(sys->scene);  // as `sphark run`: walls, inflow, ...
+    sys->comm = comm;
+    sphark::parallel::on_every_rank(comm, [&] { sys->scene = sphark::load_scene(case_path, sets); });
+    // As `sphark run`: walls, inflow, ...; decomposed on several ranks.
+    sys->sim = std::make_unique<sphark::Simulation>(sys->scene, 0, std::nullopt, comm);
     s = std::move(sys);
     return int{SPHARK_OK};
   });
@@ -79,6 +93,37 @@ sphark_system* sphark_create(const char* case_path, const char* const* overrides
   last_error.clear();
   return s.release();
 }
+
+}  // namespace
+
+sphark_system* sphark_create(const char* case_path, const char* const* overrides, int n_overrides) {
+  return create(case_path, overrides, n_overrides, sphark::parallel::Communicator{});
+}
+
+#ifdef SPHARK_HAVE_MPI
+sphark_system* sphark_create_mpi(const char* case_path, const char* const* overrides, int n_overrides, MPI_Comm comm) {
+  if (comm == MPI_COMM_NULL) {
+    fail(SPHARK_ERR_ARGUMENT, "sphark_create_mpi: MPI_COMM_NULL");
+    return nullptr;
+  }
+  int initialised = 0;
+  MPI_Initialized(&initialised);
+  if (!initialised) {
+    fail(SPHARK_ERR_ARGUMENT, "sphark_create_mpi: MPI is not initialised (call MPI_Init first)");
+    return nullptr;
+  }
+  return create(case_path, overrides, n_overrides, sphark::parallel::Communicator(comm));
+}
+
+size_t sphark_global_particle_count(const sphark_system* s) {
+  if (!check_system(s)) return 0;
+  const auto n = static_cast<long long>(s->sim->system().particle_count());
+  return s->sim->system().distributed() ? static_cast<size_t>(s->comm.sum(n)) : static_cast<size_t>(n);
+}
+
+int sphark_rank(const sphark_system* s) { return check_system(s) ? s->comm.rank() : 0; }
+int sphark_rank_count(const sphark_system* s) { return check_system(s) ? s->comm.size() : 0; }
+#endif
 
 void sphark_destroy(sphark_system* s) {
   if (!s) return;
@@ -189,16 +234,29 @@ int sphark_open_output(sphark_system* s, const char* path, int overwrite) {
                              : !s->scene.output.file.empty() ? s->scene.output.file
                                                              : s->scene.name + ".h5";
     s->output.reset();
-    s->output.emplace(file, s->scene.dimension, s->scene.gamma, s->scene.case_text, overwrite != 0);
+    s->output_open = false;
+    sphark::parallel::on_every_rank(s->comm, [&] {  // the one file, rank 0's
+      if (s->comm.is_root()) s->output.emplace(file, s->scene.dimension, s->scene.gamma, s->scene.case_text, overwrite != 0);
+    });
+    s->output_open = true;
     return int{SPHARK_OK};
   });
 }
 
 int sphark_write_snapshot(sphark_system* s, long step) {
   if (!check_system(s)) return SPHARK_ERR_ARGUMENT;
-  if (!s->output) return fail(SPHARK_ERR_ARGUMENT, "sphark_write_snapshot: no output open (sphark_open_output)");
+  if (!s->output_open)  // the same on every rank (open_output agreed on it)
+    return fail(SPHARK_ERR_ARGUMENT, "sphark_write_snapshot: no output open (sphark_open_output)");
   return guarded([&] {
-    sphark::write_state_snapshot(*s->output, s->sim->system(), s->sim->state(), s->sim->time(), step);
+    const sphark::SphSystem& sys = s->sim->system();
+    if (!sys.distributed()) {
+      sphark::write_state_snapshot(*s->output, sys, s->sim->state(), s->sim->time(), step);
+      return int{SPHARK_OK};
+    }
+    const auto gathered = sys.gather(s->sim->state());  // every rank's particles on rank 0
+    sphark::parallel::on_every_rank(s->comm, [&] {
+      if (s->output) sphark::write_state_snapshot(*s->output, sys, gathered.second, s->sim->time(), step, &gathered.first);
+    });
     return int{SPHARK_OK};
   });
 }
@@ -206,8 +264,11 @@ int sphark_write_snapshot(sphark_system* s, long step) {
 int sphark_close_output(sphark_system* s) {
   if (!check_system(s)) return SPHARK_ERR_ARGUMENT;
   return guarded([&] {
-    if (s->output) s->output->close();
+    sphark::parallel::on_every_rank(s->comm, [&] {
+      if (s->output) s->output->close();
+    });
     s->output.reset();
+    s->output_open = false;
     return int{SPHARK_OK};
   });
 }

@@ -14,39 +14,13 @@
 #include "sphark/io/hdf5_output.hpp"
 #include "sphark/setup.hpp"
 #include "parallel/domain.hpp"
+#include "parallel/every_rank.hpp"
 
 namespace sphark {
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// `f`, rank 0's work on the files (the other ranks' f does nothing), with its failure every
-// rank's: on several ranks each rethrows rank 0's exception (CaseError, or std::runtime_error
-// with its message) instead of waiting in the next collective call for a rank that stopped.
-template <class F>
-void on_every_rank(const parallel::Communicator& comm, F&& f) {
-  if (comm.size() == 1) {
-    f();
-    return;
-  }
-  double code = 0.0;  // 0 fine, 1 CaseError, 2 another exception
-  std::string message;
-  try {
-    f();
-  } catch (const CaseError& e) {
-    code = 1.0;
-    message = e.what();
-  } catch (const std::exception& e) {
-    code = 2.0;
-    message = e.what();
-  }
-  const double worst = comm.max(code);
-  if (worst == 0.0) return;
-  const int from = static_cast<int>(comm.min(code > 0.0 ? double(comm.rank()) : double(comm.size())));
-  comm.broadcast(message, from);
-  if (worst == 1.0) throw CaseError(message);
-  throw std::runtime_error(message);
-}
 
 // Gas particles beyond the line of a wall side (SPEC §2.1–2.2: there should be none).
 std::size_t beyond_walls(const Scene& scene, const SphSystem& sys, std::span<const double> y) {
@@ -107,7 +81,7 @@ class RunObservers final : public Observer {
       return;
     }
     const auto gathered = sim.system().gather(sim.state());
-    on_every_rank(sim.communicator(), [&] {
+    parallel::on_every_rank(sim.communicator(), [&] {
       if (out_) write_state_snapshot(*out_, sim.system(), gathered.second, sim.time(), sim.step(), &gathered.first);
     });
   }
@@ -121,7 +95,7 @@ class RunObservers final : public Observer {
       summary_.beyond_walls_particle_steps += static_cast<long>(beyond);
     }
     const Totals tot = sim.totals();
-    on_every_rank(sim.communicator(), [&] {
+    parallel::on_every_rank(sim.communicator(), [&] {
       if (out_)
         out_->append_diagnostics({sim.time(), sim.integrator().last_step(), sim.step(), sim.rhs_evaluations(),
                                   tot.mass, tot.momentum, tot.energy});
@@ -553,7 +527,7 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
   // first; until the first snapshot an existing output is left as it is.
   // On several ranks rank 0 writes the file; every rank stops if it cannot.
   std::optional<io::SnapshotWriter> out;
-  on_every_rank(comm, [&] {
+  parallel::on_every_rank(comm, [&] {
     if (root) out.emplace(summary.output, scene.dimension, scene.gamma, scene.case_text, opt.overwrite);
   });
   std::optional<StartPoint> start;
@@ -601,7 +575,7 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
     observers.snapshot(sim);
   }
   if (log && opt.progress) *log << "\r" << std::string(100, ' ') << "\r";
-  on_every_rank(comm, [&] {
+  parallel::on_every_rank(comm, [&] {
     if (out) out->close();
   });
 

@@ -248,7 +248,6 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
   const auto t0 = Clock::now();
   failure_order_ = -1;
   const int checked = check_state(t, y);
-  if (const int flag = domain_->agree_failure(checked, failure_, checked ? failure_order_ : -1); flag != 0) return flag;
   const std::size_t nh = halo_.size();
   const ConstStateView v(y, layout_);
   const StateView dv(ydot, layout_);
@@ -261,7 +260,12 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
     reach_.push_back(halo_.position[morris_halo_[k] * params_.dimension + domain_->axis()]);
   }
   for (const auto& b : boundaries_) b->reach(halo_, halo_owned_, domain_->axis(), reach_);
-  const parallel::Domain::Combined& c = domain_->exchange(local_particles(y), halo_.position.data(), nh, reach_);
+  // Every rank's check of its state agreed on, then the halo (one collective and the exchange).
+  if (const int flag = domain_->exchange(local_particles(y), halo_.position.data(), nh, reach_, checked, failure_,
+                                         checked ? failure_order_ : -1);
+      flag != 0)
+    return flag;
+  const parallel::Domain::Combined& c = domain_->combined();
   const auto t_work = Clock::now();
   StepLimits limits;
   touched_.clear();
@@ -347,18 +351,20 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
     flag = -1;
   }
   domain_->add_work(std::chrono::duration<double>(Clock::now() - t_work).count() - shared);
-  if ((flag = domain_->agree_failure(flag, failure_)) != 0) return flag;
   // The Morris walls' ρ and E by (7)–(8); the walls' laws on this rank's gas (the repulsion
-  // (25) of Monaghan walls), then (22)–(24) over every rank's particles: minima, exact in any
-  // order.
-  for (std::size_t k = 0; k < morris_halo_.size(); ++k) {
-    dv.wall_rho(k) = halo_drho_[morris_halo_[k]];
-    dv.wall_e(k) = halo_dene_[morris_halo_[k]];
+  // (25) of Monaghan walls); then, in one collective, any rank's failure agreed on and
+  // (22)–(24) over every rank's particles: minima, exact in any order.
+  if (flag == 0) {
+    for (std::size_t k = 0; k < morris_halo_.size(); ++k) {
+      dv.wall_rho(k) = halo_drho_[morris_halo_[k]];
+      dv.wall_e(k) = halo_dene_[morris_halo_[k]];
+    }
+    limits = out.limits;
+    each_boundary(ev, &boundary::Boundary::apply);
+    limit_touched(dv, limits);
   }
-  limits = out.limits;
-  each_boundary(ev, &boundary::Boundary::apply);
-  limit_touched(dv, limits);
-  limits_ = StepLimits{domain_->communicator().min(limits.force_dt), domain_->communicator().min(limits.signal_dt)};
+  if ((flag = domain_->finish(flag, failure_, limits)) != 0) return flag;
+  limits_ = limits;
   failure_.reset();
   ++evaluations_;
   other_seconds_ += std::chrono::duration<double>(Clock::now() - t0).count();

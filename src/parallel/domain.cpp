@@ -9,6 +9,7 @@
 #include <limits>
 #include <numeric>
 #include <stdexcept>
+#include <type_traits>
 
 namespace sphark::parallel {
 
@@ -234,39 +235,59 @@ LocalParticles Domain::decompose(const ParticleView& all) {
 }
 
 template <int D>
-void Domain::halo_ranges(const ParticleView& own, std::span<const double> reach, const Combined& c,
+CellList<D>& Domain::grid() {
+  if constexpr (D == 1) return grid1_;
+  else if constexpr (D == 2) return grid2_;
+  else return grid3_;
+}
+
+// This rank's span along the axis, of its particles and the `reach` points: on a periodic axis
+// the first and last cell (its cells are the domain's, known before the extent), else the
+// least and largest coordinate (the cells follow from the extent, monotonically). Empty:
+// (+inf, −inf).
+template <int D>
+void Domain::local_range(const ParticleView& own, std::span<const double> reach, double range[2]) {
+  CellList<D>& g = grid<D>();
+  const bool periodic = g.periodic(axis_);
+  range[0] = std::numeric_limits<double>::infinity();
+  range[1] = -range[0];
+  auto add = [&](double x) {
+    const double v = periodic ? double(g.cell_coordinate(axis_, x)) : x;
+    range[0] = std::min(range[0], v);
+    range[1] = std::max(range[1], v);
+  };
+  for (std::size_t i = 0; i < own.n; ++i) add(own.position[i * D + axis_]);
+  for (const double x : reach) add(x);
+}
+
+// The halo copies for each rank: `starts` holds every rank's record of exchange() (stride
+// `stride`), its span along the axis at offsets 4 + 2D and 5 + 2D; the grid is planned.
+template <int D>
+void Domain::halo_ranges(const ParticleView& own, const std::vector<double>& starts, std::size_t stride,
                          std::vector<std::vector<double>>& send) {
-  CellList<D>* g;
-  if constexpr (D == 1) g = &grid1_;
-  else if constexpr (D == 2) g = &grid2_;
-  else g = &grid3_;
-  CellList<D>& grid = *g;
-  typename CellList<D>::Extent e;
-  for (int d = 0; d < D; ++d) {
-    e.lo[d] = c.extent_lo[d];
-    e.hi[d] = c.extent_hi[d];
+  CellList<D>& g = grid<D>();
+  const long long na = g.cells()[axis_];
+  const bool periodic = g.periodic(axis_);
+  const int P = comm_.size(), me = comm_.rank();
+  // Every rank's cells along the axis: [first, last], empty if first > last.
+  std::vector<long long> ranges(2 * static_cast<std::size_t>(P));
+  for (int q = 0; q < P; ++q) {
+    const double lo = starts[q * stride + 4 + 2 * D], hi = starts[q * stride + 5 + 2 * D];
+    if (!(lo <= hi)) {
+      ranges[2 * q] = LLONG_MAX;
+      ranges[2 * q + 1] = LLONG_MIN;
+    } else if (periodic) {
+      ranges[2 * q] = static_cast<long long>(lo);
+      ranges[2 * q + 1] = static_cast<long long>(hi);
+    } else {
+      ranges[2 * q] = static_cast<long long>(g.cell_coordinate(axis_, lo));
+      ranges[2 * q + 1] = static_cast<long long>(g.cell_coordinate(axis_, hi));
+    }
   }
-  e.n = c.extent_n;
-  grid.plan(e);
-  const long long na = grid.cells()[axis_];
-  const bool periodic = grid.periodic(axis_);
-  // The cells along the axis that hold this rank's particles, then every rank's.
+  const long long range[2] = {ranges[2 * me], ranges[2 * me + 1]};
   const std::size_t n = own.n;
   std::vector<long long> cell(n);
-  long long range[2] = {LLONG_MAX, LLONG_MIN};
-  for (std::size_t i = 0; i < n; ++i) {
-    cell[i] = static_cast<long long>(grid.cell_coordinate(axis_, own.position[i * D + axis_]));
-    range[0] = std::min(range[0], cell[i]);
-    range[1] = std::max(range[1], cell[i]);
-  }
-  for (const double x : reach) {
-    const auto r = static_cast<long long>(grid.cell_coordinate(axis_, x));
-    range[0] = std::min(range[0], r);
-    range[1] = std::max(range[1], r);
-  }
-  const int P = comm_.size();
-  std::vector<long long> ranges(2 * static_cast<std::size_t>(P));
-  MPI_Allgather(range, 2, MPI_LONG_LONG, ranges.data(), 2, MPI_LONG_LONG, comm_.mpi_comm());
+  for (std::size_t i = 0; i < n; ++i) cell[i] = static_cast<long long>(g.cell_coordinate(axis_, own.position[i * D + axis_]));
   // Rank q needs a copy of every particle in a cell next to, or in, a cell holding one of its
   // own: along the axis, cells [first − 1, last + 1] (modulo the count on a periodic axis).
   auto in_band = [&](long long cell_a, long long first, long long last) {
@@ -275,7 +296,7 @@ void Domain::halo_ranges(const ParticleView& own, std::span<const double> reach,
   };
   for (int q = 0; q < P; ++q) {
     send[q].clear();
-    if (q == comm_.rank() || ranges[2 * q] > ranges[2 * q + 1] || n == 0) continue;  // itself, or no particles
+    if (q == me || ranges[2 * q] > ranges[2 * q + 1] || n == 0) continue;  // itself, or no particles
     const long long first = ranges[2 * q] - 1, last = ranges[2 * q + 1] + 1;
     // A rank whose band misses this rank's cells gets nothing, without a look at the particles
     // (the test is O(P), the pass over the particles only for the neighbours: slabs have two).
@@ -291,51 +312,128 @@ void Domain::halo_ranges(const ParticleView& own, std::span<const double> reach,
   }
 }
 
-const Domain::Combined& Domain::exchange(const ParticleView& own, const double* fixed, std::size_t n_fixed,
-                                         std::span<const double> reach) {
+int Domain::agreed(const std::vector<double>& all, std::size_t stride, std::optional<RhsFailure>& failure) const {
+  const int P = comm_.size();
+  int result = 0, from = -1;
+  for (int q = 0; q < P; ++q) {
+    const double f = all[q * stride];
+    if (f == 0.0) continue;
+    if (f < 0 && result >= 0) result = -1;
+    if (f > 0 && result == 0) result = 1;
+    if (from < 0 || all[q * stride + 1] < all[from * stride + 1]) from = q;
+  }
+  if (result == 0) return 0;
+  std::string reason = failure ? failure->reason : std::string();
+  double time = failure ? failure->time : 0.0;
+  comm_.broadcast(reason, from);
+  comm_.broadcast(std::span<double>(&time, 1), from);
+  const double named = all[from * stride + 2];
+  failure = RhsFailure{time, named < 0.0 ? -1 : static_cast<std::int64_t>(named), reason};
+  return result;
+}
+
+namespace {
+// A rank's (flag, order, id) for agreed(): the failing particle's place in the serial check
+// (`order`, or its id, or +inf when none is named) and its id (−1: none). Exact below 2^53.
+void failure_record(int flag, const std::optional<RhsFailure>& failure, long long order, double* r) {
+  const double id = failure && failure->particle_id >= 0 ? double(failure->particle_id) : -1.0;
+  r[0] = double(flag);
+  r[1] = flag == 0 ? std::numeric_limits<double>::infinity()
+         : order >= 0 ? double(order)
+         : id >= 0.0  ? id
+                      : std::numeric_limits<double>::max();
+  r[2] = id;
+}
+}  // namespace
+
+int Domain::exchange(const ParticleView& own, const double* fixed, std::size_t n_fixed, std::span<const double> reach,
+                     int flag, std::optional<RhsFailure>& failure, long long order) {
   const auto t0 = Clock::now();
   const int D = dimension_, P = comm_.size();
   Combined& c = combined_;
-  // The grid of all ranks' particles: their bounding box (min and max are exact: the serial
-  // run's bits) and their count, in one collective: every rank's (min, max, count).
-  const std::size_t w = 2 * static_cast<std::size_t>(D) + 1;
-  std::vector<double> mine(w, std::numeric_limits<double>::infinity()), all(w * static_cast<std::size_t>(P));
+  // One collective: every rank's check of its state (flag, order, id), and for the grid of all
+  // ranks' particles their bounding box (min and max are exact: the serial run's bits) and
+  // count, and the rank's span along the axis (halo_ranges).
+  const std::size_t stride = 6 + 2 * static_cast<std::size_t>(D);
+  std::vector<double> mine(stride, std::numeric_limits<double>::infinity()), all(stride * static_cast<std::size_t>(P));
+  failure_record(flag, failure, order, mine.data());
+  double* box = mine.data() + 3;
   for (std::size_t i = 0; i < own.n; ++i)
     for (int d = 0; d < D; ++d) {
-      mine[d] = std::min(mine[d], own.position[i * D + d]);
-      mine[D + d] = std::min(mine[D + d], -own.position[i * D + d]);
+      box[d] = std::min(box[d], own.position[i * D + d]);
+      box[D + d] = std::min(box[D + d], -own.position[i * D + d]);
     }
-  mine[2 * D] = double(own.n);  // exact below 2^53
-  MPI_Allgather(mine.data(), static_cast<int>(w), MPI_DOUBLE, all.data(), static_cast<int>(w), MPI_DOUBLE,
+  box[2 * D] = double(own.n);  // exact below 2^53
+  if (D == 1) local_range<1>(own, reach, box + 2 * D + 1);
+  if (D == 2) local_range<2>(own, reach, box + 2 * D + 1);
+  if (D == 3) local_range<3>(own, reach, box + 2 * D + 1);
+  MPI_Allgather(mine.data(), static_cast<int>(stride), MPI_DOUBLE, all.data(), static_cast<int>(stride), MPI_DOUBLE,
                 comm_.mpi_comm());
-  double n_all = 0.0;
-  for (int d = 0; d < 2 * D; ++d) mine[d] = std::numeric_limits<double>::infinity();
+  if (const int agreed_flag = agreed(all, stride, failure); agreed_flag != 0) {
+    stats_.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+    return agreed_flag;
+  }
+  double lo_hi[6], n_all = 0.0;
+  for (int d = 0; d < 2 * D; ++d) lo_hi[d] = std::numeric_limits<double>::infinity();
   for (int q = 0; q < P; ++q) {
-    for (int d = 0; d < 2 * D; ++d) mine[d] = std::min(mine[d], all[q * w + d]);
-    n_all += all[q * w + 2 * D];
+    for (int d = 0; d < 2 * D; ++d) lo_hi[d] = std::min(lo_hi[d], all[q * stride + 3 + d]);
+    n_all += all[q * stride + 3 + 2 * D];
   }
   for (std::size_t i = 0; i < n_fixed; ++i)
     for (int d = 0; d < D; ++d) {
-      mine[d] = std::min(mine[d], fixed[i * D + d]);
-      mine[D + d] = std::min(mine[D + d], -fixed[i * D + d]);
+      lo_hi[d] = std::min(lo_hi[d], fixed[i * D + d]);
+      lo_hi[D + d] = std::min(lo_hi[D + d], -fixed[i * D + d]);
     }
   n_all += double(n_fixed);
   for (int d = 0; d < D; ++d) {
-    c.extent_lo[d] = mine[d];
-    c.extent_hi[d] = -mine[D + d];
+    c.extent_lo[d] = lo_hi[d];
+    c.extent_hi[d] = -lo_hi[D + d];
   }
   c.extent_n = static_cast<std::size_t>(n_all);
 
   send_.resize(static_cast<std::size_t>(P));
-  if (D == 1) halo_ranges<1>(own, reach, c, send_);
-  if (D == 2) halo_ranges<2>(own, reach, c, send_);
-  if (D == 3) halo_ranges<3>(own, reach, c, send_);
+  auto plan_and_select = [&](auto& g, auto dim) {
+    constexpr int DD = decltype(dim)::value;
+    typename std::remove_reference_t<decltype(g)>::Extent e;
+    for (int d = 0; d < DD; ++d) {
+      e.lo[d] = c.extent_lo[d];
+      e.hi[d] = c.extent_hi[d];
+    }
+    e.n = c.extent_n;
+    g.plan(e);
+    halo_ranges<DD>(own, all, stride, send_);
+  };
+  if (D == 1) plan_and_select(grid1_, std::integral_constant<int, 1>{});
+  if (D == 2) plan_and_select(grid2_, std::integral_constant<int, 2>{});
+  if (D == 3) plan_and_select(grid3_, std::integral_constant<int, 3>{});
   const std::vector<double> received = all_to_all(comm_, send_, stats_.bytes_sent);
   c.copies = sorted_records(received, D);
   ++stats_.evaluations;
   stats_.halo_particles += static_cast<long long>(c.copies.size());
   stats_.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
-  return c;
+  return 0;
+}
+
+int Domain::finish(int flag, std::optional<RhsFailure>& failure, StepLimits& limits) {
+  const auto t0 = Clock::now();
+  const int P = comm_.size();
+  constexpr std::size_t stride = 5;
+  double mine[stride];
+  failure_record(flag, failure, -1, mine);
+  mine[3] = limits.force_dt;
+  mine[4] = limits.signal_dt;
+  std::vector<double> all(stride * static_cast<std::size_t>(P));
+  MPI_Allgather(mine, static_cast<int>(stride), MPI_DOUBLE, all.data(), static_cast<int>(stride), MPI_DOUBLE,
+                comm_.mpi_comm());
+  const int result = agreed(all, stride, failure);
+  if (result == 0) {  // minima: exact in any order
+    for (int q = 0; q < P; ++q) {
+      limits.force_dt = std::min(limits.force_dt, all[q * stride + 3]);
+      limits.signal_dt = std::min(limits.signal_dt, all[q * stride + 4]);
+    }
+  }
+  stats_.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
+  return result;
 }
 
 std::vector<double> Domain::all_gather(std::span<const double> mine) const {
@@ -448,32 +546,6 @@ LocalParticles Domain::gather(const ParticleView& own) const {
   return comm_.is_root() ? sorted_records(all, D) : LocalParticles{};
 }
 
-int Domain::agree_failure(int flag, std::optional<RhsFailure>& failure, long long order) const {
-  const int P = comm_.size();
-  // Per rank: its flag, the place of its failing particle in the serial check (LLONG_MAX − 1:
-  // none named) and that particle's id.
-  const long long id = failure && failure->particle_id >= 0 ? failure->particle_id : LLONG_MAX - 1;
-  long long mine[3] = {flag, flag == 0 ? LLONG_MAX : order >= 0 ? order : id, id};
-  std::vector<long long> all(3 * static_cast<std::size_t>(P));
-  MPI_Allgather(mine, 3, MPI_LONG_LONG, all.data(), 3, MPI_LONG_LONG, comm_.mpi_comm());
-  int result = 0, from = -1;
-  for (int q = 0; q < P; ++q) {
-    const long long f = all[3 * q];
-    if (f == 0) continue;
-    if (f < 0 && result >= 0) result = -1;
-    if (f > 0 && result == 0) result = 1;
-    if (from < 0 || all[3 * q + 1] < all[3 * from + 1]) from = q;
-  }
-  if (result == 0) return 0;
-  std::string reason = failure ? failure->reason : std::string();
-  double time = failure ? failure->time : 0.0;
-  comm_.broadcast(reason, from);
-  comm_.broadcast(std::span<double>(&time, 1), from);
-  const long long named = all[3 * from + 2];
-  failure = RhsFailure{time, named >= LLONG_MAX - 1 ? -1 : static_cast<std::int64_t>(named), reason};
-  return result;
-}
-
 #else  // built without MPI: one rank, never decomposed
 
 Domain::Domain(Communicator, int, std::array<bool, 3>, std::array<double, 3>, std::array<double, 3>, double)
@@ -483,13 +555,14 @@ Domain::Domain(Communicator, int, std::array<bool, 3>, std::array<double, 3>, st
 int Domain::owner(double) const { return 0; }
 void Domain::cut(std::vector<double>, const std::vector<double>&) {}
 LocalParticles Domain::decompose(const ParticleView& all) { return to_particles(all, dimension_); }
-const Domain::Combined& Domain::exchange(const ParticleView&, const double*, std::size_t, std::span<const double>) {
-  return combined_;
+int Domain::exchange(const ParticleView&, const double*, std::size_t, std::span<const double>, int flag,
+                     std::optional<RhsFailure>&, long long) {
+  return flag;
 }
+int Domain::finish(int flag, std::optional<RhsFailure>&, StepLimits&) { return flag; }
 std::vector<double> Domain::all_gather(std::span<const double> mine) const { return {mine.begin(), mine.end()}; }
 std::optional<LocalParticles> Domain::migrate(const ParticleView&) { return std::nullopt; }
 LocalParticles Domain::gather(const ParticleView& own) const { return to_particles(own, dimension_); }
-int Domain::agree_failure(int flag, std::optional<RhsFailure>&, long long) const { return flag; }
 double Domain::imbalance(double) const { return 1.0; }
 
 #endif

@@ -34,6 +34,7 @@
 #include "sphark/integrate/ode_system.hpp"
 #include "sphark/neighbours/cell_list.hpp"
 #include "sphark/parallel/communicator.hpp"
+#include "sphark/timestep.hpp"
 
 namespace sphark::parallel {
 
@@ -87,11 +88,21 @@ class Domain {
     std::array<double, 3> extent_lo{}, extent_hi{};
     std::size_t extent_n = 0;
   };
-  // `reach`: coordinates along axis() of other points whose neighbourhoods this rank reads (its
-  // Morris walls and their mirror points): the halo covers their cells as it covers its own
-  // particles'.
-  const Combined& exchange(const ParticleView& own, const double* fixed = nullptr, std::size_t n_fixed = 0,
-                           std::span<const double> reach = {});
+  // The Rhs's start, in one collective and the exchange. First the agreement on a refused
+  // state: `flag` is this rank's check (0, > 0 recoverable, < 0 not) and `failure` its reason;
+  // the same flag is returned on every rank (unrecoverable if any rank's is, else recoverable if
+  // any is, else 0), and `failure` becomes, on every rank, that of the failing rank whose
+  // particle comes first — by `order`, its place in the serial run's check, or (−1) by its id —
+  // so that ranks whose particles are all fine learn why. On a refusal nothing is exchanged;
+  // else the halo (combined()). `reach`: coordinates
+  // along axis() of other points whose neighbourhoods this rank reads (its Morris walls and
+  // their mirror points): the halo covers their cells as it covers its own particles'.
+  int exchange(const ParticleView& own, const double* fixed, std::size_t n_fixed, std::span<const double> reach,
+               int flag, std::optional<RhsFailure>& failure, long long order = -1);
+  const Combined& combined() const { return combined_; }
+  // The Rhs's end, in one collective: the agreement on each rank's flag (as exchange's; the
+  // first failing rank's reason) and, when none failed, `limits` become their global minima.
+  int finish(int flag, std::optional<RhsFailure>& failure, StepLimits& limits);
 
   // The rank that owns a point of coordinate x along axis() (wrapped on a periodic axis), and a
   // count that changes whenever the cuts move.
@@ -110,14 +121,6 @@ class Domain {
   // Every rank's particles on rank 0, in id order (the others get an empty set).
   LocalParticles gather(const ParticleView& own) const;
 
-  // The Rhs's agreement on a refused state: `flag` is this rank's (0, > 0 recoverable, < 0 not)
-  // and `failure` its reason. Returns the same flag on every rank (unrecoverable if any rank's
-  // is, else recoverable if any is, else 0); `failure` becomes, on every rank, that of the
-  // failing rank with the lowest particle id (ranks whose particles are all fine learn why).
-  // `order`: the failing particle's place in the serial run's check (the lowest wins; −1: its
-  // id's).
-  int agree_failure(int flag, std::optional<RhsFailure>& failure, long long order = -1) const;
-
   const ExchangeStats& stats() const { return stats_; }
   // The Rhs's own work on this rank (seconds, waits excluded): what the cuts balance.
   void add_work(double seconds) {
@@ -132,8 +135,15 @@ class Domain {
  private:
   void cut(std::vector<double> coordinates, const std::vector<double>& weights);
   template <int D>
-  void halo_ranges(const ParticleView& own, std::span<const double> reach, const Combined& c,
+  CellList<D>& grid();
+  template <int D>
+  void local_range(const ParticleView& own, std::span<const double> reach, double range[2]);
+  template <int D>
+  void halo_ranges(const ParticleView& own, const std::vector<double>& starts, std::size_t stride,
                    std::vector<std::vector<double>>& send);
+  // The agreed flag of every rank's (flag, order, id) at all[q * stride + first …], with the
+  // failure of the lowest-ordered failing rank broadcast to every rank.
+  int agreed(const std::vector<double>& all, std::size_t stride, std::optional<RhsFailure>& failure) const;
 
   Communicator comm_;
   int dimension_, axis_ = 0;

@@ -51,8 +51,12 @@ CASES = {
     "shock_tube_2d": ["--set", "output.times=[0.005, 0.01]"],
     "channel_subsonic_2d": ["--set", "particles.count=2000", "--set", "output.times=[0.1, 0.3]"],
 }
+# mpi_yield_when_idle: a rank waiting in a collective yields its core instead of polling. With
+# more ranks than cores (3 and 4 here, or two tests at once) polling ranks starve the ones with
+# work: a 4-rank sound_wave_1d took 76-81 s polling and 10-13 s yielding on this 2-core
+# machine under load (CI's build beside it), and a 240 s timeout was hit once.
 MPI_ENV = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1",
-               OMPI_MCA_rmaps_base_oversubscribe="1")
+               OMPI_MCA_rmaps_base_oversubscribe="1", OMPI_MCA_mpi_yield_when_idle="1")
 MARK = "MPI: 1 rank"  # the run's first line under MPI
 
 

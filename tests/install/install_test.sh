@@ -45,8 +45,10 @@ sets=(particles.count=200 integrator.method=rk2)
 
 "$py" "$src/tests/install/compare_outputs.py" "$work/cli.h5" "$work/cpp.h5" "$work/c.h5"
 if [ $mpi = 1 ]; then
-  # As root (CI) Open MPI needs the two variables; --oversubscribe for a 1-core machine.
-  run_mpi() { OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 mpirun --oversubscribe --bind-to none -np 2 "$@"; }
+  # As root (CI) Open MPI needs the two variables; --oversubscribe for a 1-core machine, where
+  # a waiting rank must yield its core (cli_mpi_tests.py).
+  run_mpi() { OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_mpi_yield_when_idle=1 \
+              mpirun --oversubscribe --bind-to none -np 2 "$@"; }
   run_mpi "$work/build-consumer_mpi/consumer_mpi" own "$case" "$work/mpi_own.h5" "${sets[@]}"
   run_mpi "$work/build-consumer_mpi/consumer_mpi" advance "$case" "$work/mpi_advance.h5" "${sets[@]}"
   for pair in "c.h5 mpi_own.h5" "cli.h5 mpi_advance.h5"; do

@@ -9,6 +9,8 @@
 #include <ostream>
 #include <sstream>
 
+#include <sys/resource.h>
+
 #include "sphark/boundary/registry.hpp"
 #include "sphark/config.hpp"
 #include "sphark/io/hdf5_output.hpp"
@@ -585,6 +587,14 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
   summary.wall_seconds = std::chrono::duration<double>(Clock::now() - wall0).count();
   const double imbalance = many ? system.domain()->imbalance(double(system.particle_count())) : 1.0;
   const double work_imbalance = many ? system.domain()->imbalance(system.domain()->stats().work_seconds) : 1.0;
+  // Peak resident memory of each rank's process (getrusage: KiB on Linux), the largest, and the
+  // largest per particle a rank holds at the end (collective).
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  const double peak = 1024.0 * double(usage.ru_maxrss);
+  const double peak_max = many ? sim.communicator().max(peak) : peak;
+  const double peak_per_particle =
+      many ? sim.communicator().max(peak / double(std::max<std::size_t>(system.particle_count(), 1))) : 0.0;
   // --quiet silences progress and the summary, never an error.
   if (!log && opt.log && root && summary.failed) *opt.log << "sphark: FAILED: " << summary.error << "\n";
   if (log) {
@@ -615,7 +625,9 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
              << " s in communication (the halo exchange, the Morris walls' fields, the migration; with the waits for the other ranks), " << x.work_seconds
              << " s of Rhs work; " << x.migrated_particles << " particles migrated in " << x.migrations << " steps, "
              << x.rebalances << " re-balancings; the largest rank's Rhs work " << work_imbalance
-             << " x the mean, its particles at the end " << imbalance << " x the mean\n";
+             << " x the mean, its particles at the end " << imbalance << " x the mean; peak memory of the largest rank "
+             << peak_max / double(1 << 30) << " GiB, at most " << peak_per_particle
+             << " B per particle a rank holds (the set-up is whole on every rank)\n";
       }
     }
   }

@@ -110,6 +110,9 @@ Simulation::Simulation(const Scene& scene, int threads, std::optional<StartPoint
   const std::vector<double>& whole = start ? start->state : ic_.state;
   const std::vector<double> y0 = comm.size() > 1 ? system_->distribute(comm, whole) : whole;
   integrator_ = make_integrator(scene_.integrator, *system_, y0, start_time_, vectors_);
+  // The integrator holds the state now: the set-up's copy (whole, on every rank) goes.
+  ic_.state = std::vector<double>();
+  ic_.constants = ParticleConstants{};
 }
 
 Totals Simulation::totals() const {

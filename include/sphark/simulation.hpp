@@ -83,6 +83,8 @@ class Simulation {
   Simulation& operator=(const Simulation&) = delete;
 
   const Scene& scene() const { return scene_; }
+  // The set-up's parameters and spacing; its state and constants are released once the
+  // simulation is made (the integrator holds the state: state(), system().particles()).
   const InitialConditions& initial_conditions() const { return ic_; }
   // The warning of check_consistent_start for a raw step run as the case asks (empty: none).
   const std::string& start_warning() const { return start_warning_; }

@@ -222,6 +222,53 @@ void Domain::cut(std::vector<double> xs, const std::vector<double>& weights) {
   }
 }
 
+// New cuts from the particles where they are: every rank adds its particles' weights (its
+// work per particle) into one histogram of the axis — bins of the span of all ranks' particles
+// (the domain's on a periodic axis) —, summed over the ranks; the cuts go to the bin edges
+// where the cumulative weight crosses q W/P. O(bins) per rank whatever the particle count (the
+// exact quantiles of decompose() would gather every particle's coordinate on every rank). Bins:
+// 256 per rank, at most 2^20 — a cut then lies within 1/256 of a mean slab of its quantile;
+// the particles of one bin, like a lattice column, stay together.
+void Domain::recut_by_histogram(const ParticleView& own, double weight) {
+  const int D = dimension_, P = comm_.size();
+  const double L = hi_[axis_] - lo_[axis_];
+  auto wrapped = [&](double x) { return wraps_[axis_] ? x - L * std::floor((x - lo_[axis_]) / L) : x; };
+  double span[2] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  for (std::size_t i = 0; i < own.n; ++i) {
+    const double x = wrapped(own.position[i * D + axis_]);
+    span[0] = std::min(span[0], x);
+    span[1] = std::min(span[1], -x);
+  }
+  MPI_Allreduce(MPI_IN_PLACE, span, 2, MPI_DOUBLE, MPI_MIN, comm_.mpi_comm());
+  const double a = wraps_[axis_] ? lo_[axis_] : span[0], b = wraps_[axis_] ? hi_[axis_] : -span[1];
+  if (!(b > a)) return;  // every particle at one coordinate (or none): the cuts stay
+  const std::size_t bins = std::min<std::size_t>(std::size_t(256) * std::size_t(P), std::size_t(1) << 20);
+  const double width = (b - a) / double(bins);
+  std::vector<double> h(bins, 0.0);
+  for (std::size_t i = 0; i < own.n; ++i) {
+    const double f = (wrapped(own.position[i * D + axis_]) - a) / width;
+    h[static_cast<std::size_t>(std::clamp(f, 0.0, double(bins - 1)))] += weight;
+  }
+  MPI_Allreduce(MPI_IN_PLACE, h.data(), static_cast<int>(bins), MPI_DOUBLE, MPI_SUM, comm_.mpi_comm());
+  double total = 0.0;
+  for (const double v : h) total += v;
+  if (!(total > 0.0)) return;
+  ++cuts_version_;
+  cuts_.assign(static_cast<std::size_t>(P) + 1, 0.0);
+  cuts_.front() = -std::numeric_limits<double>::infinity();
+  cuts_.back() = std::numeric_limits<double>::infinity();
+  double acc = 0.0;
+  std::size_t k = 0;
+  for (int q = 1; q < P; ++q) {
+    const double target = total * double(q) / double(P);
+    while (k < bins && acc + h[k] <= target) acc += h[k++];
+    // The edge after bin k − 1; the last bin's upper edge is b (its particles, clamped into it,
+    // stay below the cut).
+    cuts_[q] = k == bins ? std::numeric_limits<double>::infinity() : a + width * double(k);
+    cuts_[q] = std::max(cuts_[q], cuts_[q - 1]);
+  }
+}
+
 LocalParticles Domain::decompose(const ParticleView& all) {
   if (!in_id_order(all)) throw std::invalid_argument("Domain::decompose: the particles are not in id order");
   const int D = dimension_;
@@ -462,7 +509,7 @@ std::optional<LocalParticles> Domain::migrate(const ParticleView& own) {
   // Every recut_interval calls: the ranks' Rhs work since the last look (measured seconds, not
   // counts: a shocked region has twice the neighbours per particle). Out of balance by more
   // than imbalance_limit: new cuts at the quantiles of every particle weighted by its rank's
-  // work per particle, then the particles move.
+  // work per particle (a histogram summed over the ranks), then the particles move.
   bool recut = false;
   if (++calls_since_recut_ >= recut_interval) {
     calls_since_recut_ = 0;
@@ -473,25 +520,7 @@ std::optional<LocalParticles> Domain::migrate(const ParticleView& own) {
     const double mean = std::accumulate(works.begin(), works.end(), 0.0) / P;
     if (mean > 0.0 && *std::max_element(works.begin(), works.end()) > imbalance_limit * mean) {
       recut = true;
-      // Every particle's coordinate along the axis and weight.
-      const double weight = own.n ? work / double(own.n) : 0.0;
-      std::vector<double> mine(2 * own.n);
-      for (std::size_t i = 0; i < own.n; ++i) {
-        mine[2 * i] = own.position[i * D + axis_];
-        mine[2 * i + 1] = weight;
-      }
-      std::vector<int> counts(static_cast<std::size_t>(P)), displs(static_cast<std::size_t>(P) + 1, 0);
-      int m = as_count(mine.size());
-      MPI_Allgather(&m, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_.mpi_comm());
-      for (int q = 0; q < P; ++q) displs[q + 1] = displs[q] + counts[q];
-      std::vector<double> all(static_cast<std::size_t>(displs[P]));
-      MPI_Allgatherv(mine.data(), m, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, comm_.mpi_comm());
-      std::vector<double> xs(all.size() / 2), ws(all.size() / 2);
-      for (std::size_t k = 0; k < xs.size(); ++k) {
-        xs[k] = all[2 * k];
-        ws[k] = all[2 * k + 1];
-      }
-      cut(std::move(xs), ws);
+      recut_by_histogram(own, own.n ? work / double(own.n) : 0.0);
       ++stats_.rebalances;
     }
   }
@@ -554,6 +583,7 @@ Domain::Domain(Communicator, int, std::array<bool, 3>, std::array<double, 3>, st
 }
 int Domain::owner(double) const { return 0; }
 void Domain::cut(std::vector<double>, const std::vector<double>&) {}
+void Domain::recut_by_histogram(const ParticleView&, double) {}
 LocalParticles Domain::decompose(const ParticleView& all) { return to_particles(all, dimension_); }
 int Domain::exchange(const ParticleView&, const double*, std::size_t, std::span<const double>, int flag,
                      std::optional<RhsFailure>&, long long) {

@@ -7,7 +7,8 @@
 // particle count at the start; every 10 steps the ranks compare their measured Rhs work, and
 // when one's is more than 10% above the mean the cuts move to the quantiles of the particles
 // weighted by their rank's work per particle (the particles cross fixed cuts as they move, and
-// a shocked region costs twice as much per particle).
+// a shocked region costs twice as much per particle), from a histogram of the axis summed over
+// the ranks (O(bins) per rank, not O(particles)).
 //
 // Bitwise the serial run. The serial Rhs visits the cells of one grid — spanning the bounding
 // box of all particles — in a fixed order, particles within a cell in the order of their state
@@ -134,6 +135,7 @@ class Domain {
 
  private:
   void cut(std::vector<double> coordinates, const std::vector<double>& weights);
+  void recut_by_histogram(const ParticleView& own, double weight);
   template <int D>
   CellList<D>& grid();
   template <int D>

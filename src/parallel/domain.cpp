@@ -192,20 +192,12 @@ int Domain::owner(double x) const {
   return static_cast<int>(it - (cuts_.begin() + 1));
 }
 
-// Cuts at the weighted quantiles of the coordinates (along axis_, wrapped; weights empty: 1
-// each): rank q gets the particles whose cumulative weight, in order of the coordinate, lies in
-// [q W/P, (q + 1) W/P). Ties go up, so a lattice column stays on one rank.
-void Domain::cut(std::vector<double> xs, const std::vector<double>& weights) {
+// The cuts at the weighted quantiles of n items in order along the axis: item k weighs w(k), and
+// the cut above the first k items is at(k); rank q gets the items whose cumulative weight lies
+// in [q W/P, (q + 1) W/P).
+template <class Weight, class At>
+void Domain::place_cuts(std::size_t n, Weight w, At at) {
   const int P = comm_.size();
-  if (wraps_[axis_]) {
-    const double L = hi_[axis_] - lo_[axis_];
-    for (double& x : xs) x -= L * std::floor((x - lo_[axis_]) / L);
-  }
-  const std::size_t n = xs.size();
-  std::vector<std::size_t> order(n);
-  std::iota(order.begin(), order.end(), std::size_t{0});
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return xs[a] < xs[b]; });
-  auto w = [&](std::size_t k) { return weights.empty() ? 1.0 : weights[order[k]]; };
   double total = 0.0;
   for (std::size_t k = 0; k < n; ++k) total += w(k);
   ++cuts_version_;
@@ -217,9 +209,27 @@ void Domain::cut(std::vector<double> xs, const std::vector<double>& weights) {
   for (int q = 1; q < P; ++q) {
     const double target = total * double(q) / double(P);
     while (k < n && acc + w(k) <= target) acc += w(k++);
-    cuts_[q] = n == 0 ? 0.0 : k == 0 ? xs[order[0]] : k == n ? xs[order[n - 1]] : 0.5 * (xs[order[k - 1]] + xs[order[k]]);
-    cuts_[q] = std::max(cuts_[q], cuts_[q - 1]);
+    cuts_[q] = std::max(at(k), cuts_[q - 1]);
   }
+}
+
+// Cuts at the weighted quantiles of the coordinates (along axis_, wrapped; weights empty: 1
+// each): rank q gets the particles whose cumulative weight, in order of the coordinate, lies in
+// [q W/P, (q + 1) W/P). Ties go up, so a lattice column stays on one rank.
+void Domain::cut(std::vector<double> xs, const std::vector<double>& weights) {
+  if (wraps_[axis_]) {
+    const double L = hi_[axis_] - lo_[axis_];
+    for (double& x : xs) x -= L * std::floor((x - lo_[axis_]) / L);
+  }
+  const std::size_t n = xs.size();
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return xs[a] < xs[b]; });
+  place_cuts(
+      n, [&](std::size_t k) { return weights.empty() ? 1.0 : weights[order[k]]; },
+      [&](std::size_t k) {
+        return n == 0 ? 0.0 : k == 0 ? xs[order[0]] : k == n ? xs[order[n - 1]] : 0.5 * (xs[order[k - 1]] + xs[order[k]]);
+      });
 }
 
 // New cuts from the particles where they are: every rank adds its particles' weights (its
@@ -253,20 +263,11 @@ void Domain::recut_by_histogram(const ParticleView& own, double weight) {
   double total = 0.0;
   for (const double v : h) total += v;
   if (!(total > 0.0)) return;
-  ++cuts_version_;
-  cuts_.assign(static_cast<std::size_t>(P) + 1, 0.0);
-  cuts_.front() = -std::numeric_limits<double>::infinity();
-  cuts_.back() = std::numeric_limits<double>::infinity();
-  double acc = 0.0;
-  std::size_t k = 0;
-  for (int q = 1; q < P; ++q) {
-    const double target = total * double(q) / double(P);
-    while (k < bins && acc + h[k] <= target) acc += h[k++];
-    // The edge after bin k − 1; the last bin's upper edge is b (its particles, clamped into it,
-    // stay below the cut).
-    cuts_[q] = k == bins ? std::numeric_limits<double>::infinity() : a + width * double(k);
-    cuts_[q] = std::max(cuts_[q], cuts_[q - 1]);
-  }
+  // The edge after bin k − 1; the last bin's upper edge is b (its particles, clamped into it,
+  // stay below the cut).
+  place_cuts(
+      bins, [&](std::size_t k) { return h[k]; },
+      [&](std::size_t k) { return k == bins ? std::numeric_limits<double>::infinity() : a + width * double(k); });
 }
 
 LocalParticles Domain::decompose(const ParticleView& all) {

@@ -136,6 +136,8 @@ class Domain {
  private:
   void cut(std::vector<double> coordinates, const std::vector<double>& weights);
   void recut_by_histogram(const ParticleView& own, double weight);
+  template <class Weight, class At>
+  void place_cuts(std::size_t n, Weight w, At at);
   template <int D>
   CellList<D>& grid();
   template <int D>

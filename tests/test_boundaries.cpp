@@ -303,6 +303,37 @@ BOOST_AUTO_TEST_CASE(morris_mirror_by_hand) {
   BOOST_TEST(layers_seen == 7u);
 }
 
+// A Morris wall along a tube of two regions (left ρ = 1, p = 1; right ρ = 0.125, p = 0.1; γ =
+// 1.4) starts, under each region, from that region's ρ and E = p/((γ − 1) ρ) (10), and its
+// particles' set-up masses follow the density: with the left state along the whole wall the
+// wall under the thin side pushed that gas off at ten times its pressure (E < 0 at step 21).
+// The same values where the wall is one region's: exact.
+BOOST_AUTO_TEST_CASE(morris_wall_along_two_regions_starts_from_each) {
+  const Scene scene = parse_scene(
+      "dimension = 2\ngamma = 1.4\n[domain]\nmin = [-0.5, 0.0]\nmax = [0.5, 0.1]\n[boundary]\nx = \"free\"\n"
+      "y = \"morris\"\n[[regions]]\nmin = [-0.5, 0.0]\nmax = [0.0, 0.1]\ndensity = 1.0\npressure = 1.0\n"
+      "[[regions]]\nmin = [0.0, 0.0]\nmax = [0.5, 0.1]\ndensity = 0.125\npressure = 0.1\n[particles]\ncount = 2000\n"
+      "[output]\ntimes = [0.1]\n",
+      "wall_along_regions.toml");
+  InitialConditions ic = make_initial_conditions(scene);
+  auto sys = make_scene_system(scene, ic);
+  const Halo& halo = sys->halo();
+  const ConstStateView y(ic.state.data(), sys->layout());
+  BOOST_TEST_REQUIRE(y.wall_count() > 0u);
+  std::size_t left = 0, right = 0;
+  for (std::size_t k = 0, w = 0; k < halo.size(); ++k) {
+    if (halo.kind[k] != ParticleKind::morris) continue;
+    const bool is_left = halo.position[2 * k] <= 0.0;
+    const double rho = is_left ? 1.0 : 0.125, e = (is_left ? 1.0 : 0.1) / (0.4 * rho);
+    BOOST_TEST(y.wall_rho(w) == rho, "wall particle at x = " << halo.position[2 * k]);
+    BOOST_TEST(std::abs(y.wall_e(w) / e - 1.0) <= 1e-15, "wall particle at x = " << halo.position[2 * k]);
+    (is_left ? left : right) += 1;
+    ++w;
+  }
+  BOOST_TEST(left > 0u);
+  BOOST_TEST(right > 0u);
+}
+
 // The repulsion (25) by hand, 1D: gas at rest with p = 0 (no pressure and no viscous force in the
 // sums: only (25) acts) next to a Monaghan wall at x = 1 with D = 2, r0 = 0.01. The last gas
 // particle sits r = Δx/2 = 0.005 from the wall particle: a = D [(r0/r)^12 − (r0/r)^6] (x − x_w)/r²

@@ -151,6 +151,12 @@ const Region& region_at(const Scene& scene, const std::array<double, 3>& x);
 void add_layer(std::vector<ParticleRecord>& out, const Scene& scene, const EquationOfState& eos, int a, double at,
                double spacing, double tangential_spacing, double density, const GasState& state, ParticleKind kind,
                bool at_rest, std::int64_t& next_id, int owner);
+// The particles out[first …] of a layer on the plane x_a = `plane`, made with the state of one
+// region of density `density`: each takes instead the density and energy of the region at its
+// foot on the plane (region_at), its mass scaled with the density — a wall along a tube whose
+// regions differ starts from each one's state (the same values where it is that region).
+void take_regions_state(std::vector<ParticleRecord>& out, std::size_t first, const Scene& scene,
+                        const EquationOfState& eos, int a, double plane, double density);
 // Lattice of an inflow or buffer zone of density ρ: tangential spacing (m/ρ)^(1/D) fitted to
 // the domain, normal spacing such that a particle has exactly the gas particles' mass m (the
 // particle flux through the zone then matches the gas lattice's). Returns {normal, tangential}.

@@ -81,6 +81,19 @@ void add_layer(std::vector<ParticleRecord>& out, const Scene& scene, const Equat
       }
 }
 
+void take_regions_state(std::vector<ParticleRecord>& out, std::size_t first, const Scene& scene,
+                        const EquationOfState& eos, int a, double plane, double density) {
+  for (std::size_t k = first; k < out.size(); ++k) {
+    ParticleRecord& p = out[k];
+    std::array<double, 3> foot = p.x;
+    foot[a] = plane;
+    const GasState& g = region_at(scene, foot).state;
+    p.m *= g.density / density;
+    p.rho = g.density;
+    p.e = eos.energy(g.density, g.pressure);  // (10)
+  }
+}
+
 std::pair<double, double> zone_spacing(const Scene& scene, int a, double m, double rho) {
   const int D = scene.dimension;
   const double t = std::pow(m / rho, 1.0 / D);

@@ -44,6 +44,10 @@ class MorrisWall final : public Boundary {
       const std::size_t first = s.halo.size();
       add_layer(s.halo, scene, s.params.eos, axis_, plane_ + out * l * ws, ws, s.spacing, adj.state.density, adj.state,
                 ParticleKind::morris, true, s.next_id, -1);
+      // A wall along regions of different states (a tube's side): each particle the state of
+      // the gas it borders at the start (with one state, the wall under the low-pressure side of
+      // wall_morris_2d with y walls pushed that gas off at ten times its pressure: E < 0 at step 21).
+      take_regions_state(s.halo, first, scene, s.params.eos, axis_, plane_, adj.state.density);
       // The layer on the wall line stands for part of its cell only. Literal walls: half (the
       // half cell beyond the gas lattice, whose last particles are Δx/2 inside): the start is in
       // equilibrium. Mirrored walls: 3/4 of its cell's volume, a measured choice — with 1/2 a 2D

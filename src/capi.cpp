@@ -65,12 +65,6 @@ bool check_system(const sphark_system* s) {
   return false;
 }
 
-}  // namespace
-
-extern "C" {
-
-namespace {
-
 // sphark_create on `comm`: each rank reads the case, and all agree on its errors before the
 // simulation's collective set-up (whose refusals are the same on every rank).
 sphark_system* create(const char* case_path, const char* const* overrides, int n_overrides,
@@ -95,6 +89,8 @@ sphark_system* create(const char* case_path, const char* const* overrides, int n
 }
 
 }  // namespace
+
+extern "C" {
 
 sphark_system* sphark_create(const char* case_path, const char* const* overrides, int n_overrides) {
   return create(case_path, overrides, n_overrides, sphark::parallel::Communicator{});

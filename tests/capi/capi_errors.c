@@ -2,7 +2,8 @@
  * sphark_create on a NULL path, a missing file and a bad case; every entry point on a NULL
  * system; sphark_get_state/sphark_set_state on a NULL array and a wrong length; snapshots
  * without an output; sphark_open_output on an existing file (with and without overwrite)
- * and into a missing directory; the Rhs entry point on a refused state and a wrong length.
+ * and into a missing directory; the Rhs entry point on a refused state and a wrong length;
+ * built with MPI, sphark_create_mpi before MPI_Init and on MPI_COMM_NULL (sphark_mpi.h).
  * Each check prints what it tested; the program lists every failure and exits 1 if any.
  *
  *   capi_errors SOURCE_DIR      (cases/shock_tube_1d.toml is read from there)
@@ -13,6 +14,9 @@
 #include <nvector/nvector_serial.h>
 #include <signal.h>
 #include <sphark/sphark.h>
+#ifdef SPHARK_HAVE_MPI
+#include <sphark/sphark_mpi.h>
+#endif
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -295,6 +299,17 @@ static void rhs_failures(sphark_system* s) {
   SUNContext_Free(&ctx);
 }
 
+#ifdef SPHARK_HAVE_MPI
+/* sphark_create_mpi refuses, with a message, a communicator it cannot use: MPI_COMM_NULL, and
+ * any before MPI_Init (this program never starts MPI). */
+static void mpi_failures(const char* case_path) {
+  check(sphark_create_mpi(case_path, NULL, 0, MPI_COMM_NULL) == NULL, "sphark_create_mpi(MPI_COMM_NULL) fails");
+  check_message("MPI_COMM_NULL", "its message names MPI_COMM_NULL");
+  check(sphark_create_mpi(case_path, NULL, 0, MPI_COMM_WORLD) == NULL, "sphark_create_mpi before MPI_Init fails");
+  check_message("MPI_Init", "its message says to call MPI_Init first");
+}
+#endif
+
 int main(int argc, char** argv) {
   if (argc != 2) {
     fprintf(stderr, "usage: capi_errors SOURCE_DIR\n");
@@ -312,6 +327,9 @@ int main(int argc, char** argv) {
   create_failures(case_path, dir);
   null_system();
   status_strings();
+#ifdef SPHARK_HAVE_MPI
+  mpi_failures(case_path);
+#endif
 
   const char* small[] = {"particles.count=200"};
   sphark_system* s = sphark_create(case_path, small, 1);

@@ -21,6 +21,10 @@ using Clock = std::chrono::steady_clock;
 constexpr double imbalance_limit = 1.10;
 // Steps between looks at the balance: enough Rhs evaluations for a measured time (~10 ms here).
 constexpr int recut_interval = 10;
+// Looks in a row out of balance before the cuts move: one is often noise on a shared machine
+// (a 3-rank sound_wave_1d re-balanced at up to 99 of its looks under load, each time migrating
+// and re-initialising the integrator); a real imbalance lasts.
+constexpr int looks_out_of_balance = 2;
 
 // One particle as it travels between ranks: D positions, D velocities, ρ, E, m, and the id's
 // bits in a double.
@@ -509,7 +513,7 @@ std::optional<LocalParticles> Domain::migrate(const ParticleView& own) {
   const int D = dimension_, P = comm_.size(), me = comm_.rank();
   // Every recut_interval calls: the ranks' Rhs work since the last look (measured seconds, not
   // counts: a shocked region has twice the neighbours per particle). Out of balance by more
-  // than imbalance_limit: new cuts at the quantiles of every particle weighted by its rank's
+  // than imbalance_limit at looks_out_of_balance looks in a row: new cuts at the quantiles of every particle weighted by its rank's
   // work per particle (a histogram summed over the ranks), then the particles move.
   bool recut = false;
   if (++calls_since_recut_ >= recut_interval) {
@@ -519,7 +523,10 @@ std::optional<LocalParticles> Domain::migrate(const ParticleView& own) {
     std::vector<double> works(static_cast<std::size_t>(P));
     MPI_Allgather(&work, 1, MPI_DOUBLE, works.data(), 1, MPI_DOUBLE, comm_.mpi_comm());
     const double mean = std::accumulate(works.begin(), works.end(), 0.0) / P;
-    if (mean > 0.0 && *std::max_element(works.begin(), works.end()) > imbalance_limit * mean) {
+    const bool out_of_balance = mean > 0.0 && *std::max_element(works.begin(), works.end()) > imbalance_limit * mean;
+    looks_out_of_balance_ = out_of_balance ? looks_out_of_balance_ + 1 : 0;  // the same on every rank
+    if (looks_out_of_balance_ >= looks_out_of_balance) {
+      looks_out_of_balance_ = 0;
       recut = true;
       recut_by_histogram(own, own.n ? work / double(own.n) : 0.0);
       ++stats_.rebalances;

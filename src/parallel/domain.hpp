@@ -5,10 +5,10 @@
 // Ownership: slabs along one axis (the domain's longest), rank q owning the particles whose
 // coordinate x_a (wrapped on a periodic axis) lies in [cut_q, cut_q+1). The cuts balance the
 // particle count at the start; every 10 steps the ranks compare their measured Rhs work, and
-// when one's is more than 10% above the mean the cuts move to the quantiles of the particles
-// weighted by their rank's work per particle (the particles cross fixed cuts as they move, and
-// a shocked region costs twice as much per particle), from a histogram of the axis summed over
-// the ranks (O(bins) per rank, not O(particles)).
+// when one's is more than 10% above the mean at two looks in a row the cuts move to the
+// quantiles of the particles weighted by their rank's work per particle (the particles cross
+// fixed cuts as they move, and a shocked region costs twice as much per particle), from a
+// histogram of the axis summed over the ranks (O(bins) per rank, not O(particles)).
 //
 // Bitwise the serial run. The serial Rhs visits the cells of one grid — spanning the bounding
 // box of all particles — in a fixed order, particles within a cell in the order of their state
@@ -162,7 +162,7 @@ class Domain {
   Combined combined_;
   std::vector<std::vector<double>> send_;  // the halo copies for each rank (kept: no allocation per Rhs)
   ExchangeStats stats_;
-  int calls_since_recut_ = 0;
+  int calls_since_recut_ = 0, looks_out_of_balance_ = 0;
   double work_since_recut_ = 0.0;
 };
 

@@ -9,7 +9,6 @@
 #include <limits>
 #include <numeric>
 #include <stdexcept>
-#include <type_traits>
 
 namespace sphark::parallel {
 
@@ -204,7 +203,6 @@ void Domain::place_cuts(std::size_t n, Weight w, At at) {
   const int P = comm_.size();
   double total = 0.0;
   for (std::size_t k = 0; k < n; ++k) total += w(k);
-  ++cuts_version_;
   cuts_.assign(static_cast<std::size_t>(P) + 1, 0.0);
   cuts_.front() = -std::numeric_limits<double>::infinity();
   cuts_.back() = std::numeric_limits<double>::infinity();
@@ -312,12 +310,19 @@ void Domain::local_range(const ParticleView& own, std::span<const double> reach,
   for (const double x : reach) add(x);
 }
 
-// The halo copies for each rank: `starts` holds every rank's record of exchange() (stride
-// `stride`), its span along the axis at offsets 4 + 2D and 5 + 2D; the grid is planned.
+// The halo copies for each rank, on the grid of combined_'s extent: `starts` holds every rank's
+// record of exchange() (stride `stride`), its span along the axis at offsets 4 + 2D and 5 + 2D.
 template <int D>
 void Domain::halo_ranges(const ParticleView& own, const std::vector<double>& starts, std::size_t stride,
                          std::vector<std::vector<double>>& send) {
   CellList<D>& g = grid<D>();
+  typename CellList<D>::Extent e;
+  for (int d = 0; d < D; ++d) {
+    e.lo[d] = combined_.extent_lo[d];
+    e.hi[d] = combined_.extent_hi[d];
+  }
+  e.n = combined_.extent_n;
+  g.plan(e);
   const long long na = g.cells()[axis_];
   const bool periodic = g.periodic(axis_);
   const int P = comm_.size(), me = comm_.rank();
@@ -444,20 +449,9 @@ int Domain::exchange(const ParticleView& own, const double* fixed, std::size_t n
   c.extent_n = static_cast<std::size_t>(n_all);
 
   send_.resize(static_cast<std::size_t>(P));
-  auto plan_and_select = [&](auto& g, auto dim) {
-    constexpr int DD = decltype(dim)::value;
-    typename std::remove_reference_t<decltype(g)>::Extent e;
-    for (int d = 0; d < DD; ++d) {
-      e.lo[d] = c.extent_lo[d];
-      e.hi[d] = c.extent_hi[d];
-    }
-    e.n = c.extent_n;
-    g.plan(e);
-    halo_ranges<DD>(own, all, stride, send_);
-  };
-  if (D == 1) plan_and_select(grid1_, std::integral_constant<int, 1>{});
-  if (D == 2) plan_and_select(grid2_, std::integral_constant<int, 2>{});
-  if (D == 3) plan_and_select(grid3_, std::integral_constant<int, 3>{});
+  if (D == 1) halo_ranges<1>(own, all, stride, send_);
+  if (D == 2) halo_ranges<2>(own, all, stride, send_);
+  if (D == 3) halo_ranges<3>(own, all, stride, send_);
   const std::vector<double> received = all_to_all(comm_, send_, stats_.bytes_sent);
   c.copies = sorted_records(received, D);
   ++stats_.evaluations;

@@ -105,10 +105,8 @@ class Domain {
   // first failing rank's reason) and, when none failed, `limits` become their global minima.
   int finish(int flag, std::optional<RhsFailure>& failure, StepLimits& limits);
 
-  // The rank that owns a point of coordinate x along axis() (wrapped on a periodic axis), and a
-  // count that changes whenever the cuts move.
+  // The rank that owns a point of coordinate x along axis() (wrapped on a periodic axis).
   int owner(double x) const;
-  long long cuts_version() const { return cuts_version_; }
 
   // Every rank's `mine`, concatenated in rank order, on every rank.
   std::vector<double> all_gather(std::span<const double> mine) const;
@@ -155,7 +153,6 @@ class Domain {
   std::array<double, 3> lo_, hi_;
   double support_;
   std::vector<double> cuts_;  // size + 1 bounds along axis_
-  long long cuts_version_ = 0;
   CellList<1> grid1_;
   CellList<2> grid2_;
   CellList<3> grid3_;

@@ -95,7 +95,8 @@ if(SPHARK_HAVE_MPI)
   endforeach()
   foreach(m rk2 arkode_fixed)
     list(APPEND _cli_mpi_tests decomposed_shock_tube_2d_${m} decomposed_galactic_disk_2d_${m}
-         decomposed_sound_wave_1d_${m} decomposed_wall_monaghan_2d_${m} decomposed_wall_morris_2d_${m})
+         decomposed_sound_wave_1d_${m} decomposed_wall_monaghan_2d_${m} decomposed_wall_morris_2d_${m}
+         decomposed_channel_subsonic_2d_${m} decomposed_reentry_2d_${m})
   endforeach()
   list(APPEND _cli_mpi_tests decomposed_shock_tube_3d_rk2)
   sphark_cli_tests(cli_mpi_tests.py cli_mpi 300 ${_cli_mpi_tests})

@@ -75,7 +75,7 @@ class RunObservers final : public Observer {
     if (sim.scene().output.initial_snapshot) snapshot(sim);
   }
 
-  // The state as one snapshot; a decomposed run's gathered on rank 0 in id order (the serial
+  // The state as one snapshot; a decomposed run's gathered on rank 0 in key order (the serial
   // run's particle order) and written there. Collective.
   void snapshot(const Simulation& sim) {
     if (!sim.system().distributed()) {
@@ -160,22 +160,24 @@ std::string physics_difference(const Scene& a, const InitialConditions& x, const
 // A system with boundaries, or with an axis the search wraps across, adds the group `boundary`
 // (docs/output.md): the rest of its state, so that a restart continues it bitwise.
 void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::span<const double> y, double t, long step,
-                          const ParticleConstants* gathered) {
-  const ConstStateView v(y.data(), gathered ? StateLayout{sys.layout().dimension, gathered->mass.size(), sys.total_wall_count()}
+                          const ParticleSet* gathered) {
+  const ConstStateView v(y.data(), gathered ? StateLayout{sys.layout().dimension, gathered->constants.mass.size(),
+                                                          sys.total_wall_count()}
                                             : sys.layout());
-  const ParticleConstants& constants = gathered ? *gathered : sys.particles();
+  const ParticleConstants& constants = gathered ? gathered->constants : sys.particles();
   const auto& p = sys.parameters();
   const int D = v.dimension();
   const bool with_boundary = sys.has_boundaries() || std::find(p.wraps.begin(), p.wraps.begin() + D, true) !=
                                                          p.wraps.begin() + D;
   io::BoundarySnapshot bs;
-  ParticleSet set;
-  if (with_boundary) set = sys.particle_set();
+  ParticleSet own_set;  // the particle set: the gathered one, or this system's
+  if (with_boundary && !gathered) own_set = sys.particle_set();
+  const ParticleSet& set = gathered ? *gathered : own_set;
   // Gas particles only (boundary particles are machinery, not part of the solution).
   std::vector<std::size_t> gas;
   gas.reserve(v.count());
   for (std::size_t i = 0; i < v.count(); ++i) {
-    if (gathered || sys.is_gas(i)) {
+    if (gathered ? gathered->kinds.empty() || gathered->kinds[i] == ParticleKind::gas : sys.is_gas(i)) {
       gas.push_back(i);
       continue;
     }

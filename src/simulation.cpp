@@ -63,15 +63,6 @@ namespace {
 
 // What a run on more than one rank cannot take yet (issue 13), as the case says it; "" if none.
 std::string decomposition_refusal(const Scene& scene) {
-  for (int a = 0; a < scene.dimension; ++a)
-    for (int s = 0; s < 2; ++s) {
-      const BoundaryKind k = scene.boundary[a][s];
-      if (k != BoundaryKind::free && k != BoundaryKind::periodic && k != BoundaryKind::monaghan &&
-          k != BoundaryKind::morris)
-        return std::string("boundary.") + "xyz"[a] + " = \"" + std::string(boundary_info(k).name) +
-               "\": runs on more than one rank take free, periodic, Monaghan and Morris wall sides only so far (issue 13); "
-               "run it on one rank (without mpirun, or mpirun -np 1) with --threads";
-    }
   if (scene.scheme.modern())
     return "sph.scheme: runs on more than one rank take the paper's scheme only so far (issue 13); run the modern "
            "scheme on one rank (without mpirun, or mpirun -np 1) with --threads";

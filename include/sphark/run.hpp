@@ -70,11 +70,11 @@ RunSummary run(const Scene& scene, const RunOptions& options);
 
 // Writes the state y of `system` at time t as one snapshot of `out` (what run() writes;
 // periodic coordinates wrapped into the domain). For users driving their own integrator.
-// `gathered`: y is instead the gas of every rank of a decomposed system (SphSystem::gather:
-// these constants; the layout of the gas and every Morris wall) and `system` rank 0's, which
-// gives the physics and the boundary sides.
+// `gathered`: y is instead the state of every rank of a decomposed system (SphSystem::gather:
+// this particle set; the layout of its particles and every Morris wall) and `system` rank
+// 0's, which gives the physics.
 void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& system, std::span<const double> y, double t,
-                          long step, const ParticleConstants* gathered = nullptr);
+                          long step, const ParticleSet* gathered = nullptr);
 
 // Reads snapshot k (negative: from the end) of an earlier output as the start of a run of
 // `scene`, whose physics must be that of the case stored in the file (CaseError otherwise).

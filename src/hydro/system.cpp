@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <numeric>
 #include <string>
 
 #include "../boundary/boundary.hpp"
@@ -159,7 +160,7 @@ int SphSystem::check_state(double t, const double* y) {
                                            : "non-finite position, velocity, density or energy";
     if (!std::isfinite(rho[bad]) || !std::isfinite(ene[bad])) why = "non-finite density or energy";
     failure_ = RhsFailure{t, particles_.id[bad], why};
-    failure_order_ = static_cast<long long>(halo_.size()) + particles_.id[bad];
+    failure_order_ = static_cast<long long>(halo_.size()) + (keys_.empty() ? particles_.id[bad] : keys_[bad]);
     return 1;
   }
   return 0;
@@ -271,9 +272,9 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
   touched_.clear();
   const parallel::LocalParticles& cp = c.copies;
   const boundary::GasCopies gas_copies{cp.position.data(), cp.velocity.data(), cp.density.data(), cp.mass.data(),
-                                       cp.id.data(), cp.size()};
+                                       cp.key.data(), cp.size()};
   boundary::Evaluation ev{params_, v, kinds_, particles_.mass, {}, halo_, dv, limits, touched_,
-                          &gas_copies, particles_.id, halo_owned_};
+                          &gas_copies, keys_, halo_owned_};
   each_boundary(ev, &boundary::Boundary::prepare);
   double shared = 0.0;  // seconds in share_walls: communication, with its waits, not work
   if (!all_walls_.empty()) {
@@ -284,8 +285,8 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
   }
   // The read-only block: the walls (the same on every rank), then the other ranks' copies; the
   // state block: this rank's particles, read and written in place. Each particle's key is its
-  // index in the serial run's sums — the walls' own, then the wall count plus the id (a gas-only
-  // state's index) — so every cell lists its particles in the serial order.
+  // index in the serial run's sums — the walls' own, then the wall count plus its key (its
+  // serial state index) — so every cell lists its particles in the serial order.
   const std::size_t nc = cp.size(), n = layout_.n, nb = nh + nc;
   auto block = [&](std::vector<double>& out, const std::vector<double>& walls, const std::vector<double>& copies) {
     out.resize(walls.size() + copies.size());
@@ -306,12 +307,13 @@ int SphSystem::evaluate_distributed(double t, const double* y, double* ydot) {
     mask_[k] = halo_.kind[k] == ParticleKind::morris && !halo_owned_[k] ? std::uint8_t{hydro::limit_none} : limit_mask_[k];
   }
   for (std::size_t j = 0; j < nc; ++j) {
-    key_[nh + j] = static_cast<std::int64_t>(nh) + cp.id[j];
+    key_[nh + j] = static_cast<std::int64_t>(nh) + cp.key[j];
     mask_[nh + j] = hydro::limit_none;  // a copy's sums lack its own neighbours: its rank's limits count
   }
   for (std::size_t i = 0; i < n; ++i) {
-    key_[nb + i] = static_cast<std::int64_t>(nh) + particles_.id[i];
-    mask_[nb + i] = hydro::limit_both;
+    key_[nb + i] = static_cast<std::int64_t>(nh) + keys_[i];
+    // The criteria of the particle's kind (update_limit_mask: inflow and buffer particles none).
+    mask_[nb + i] = limit_mask_.empty() ? std::uint8_t{hydro::limit_both} : limit_mask_[nh + i];
   }
   hydro::PairInput in;
   in.n_halo = nb;
@@ -438,18 +440,47 @@ std::vector<double> SphSystem::walls_everywhere(const double* y) const {
 
 parallel::ParticleView SphSystem::local_particles(const double* y) const {
   const ConstStateView v(y, layout_);
-  return parallel::ParticleView{v.positions().data(), v.velocities().data(), v.densities().data(),
-                                v.energies().data(),  particles_.mass.data(), particles_.id.data(), layout_.n};
+  return parallel::ParticleView{v.positions().data(),
+                                v.velocities().data(),
+                                v.densities().data(),
+                                v.energies().data(),
+                                particles_.mass.data(),
+                                keys_.data(),
+                                particles_.id.data(),
+                                tags_.empty() ? nullptr : tags_.data(),
+                                layout_.n};
 }
 
-// This rank's particles become `p`, and its Morris walls those its slab holds (`walls`: every
-// wall's ρ then E); returns their state.
+namespace {
+// A particle's kind and owning boundary as the decomposition carries them (LocalParticles::tag).
+std::int32_t tag_of(ParticleKind kind, int owner) { return static_cast<std::int32_t>(kind) | (owner + 1) << 8; }
+ParticleKind kind_of(std::int32_t tag) { return static_cast<ParticleKind>(tag & 0xff); }
+int owner_of(std::int32_t tag) { return (tag >> 8) - 1; }
+}  // namespace
+
+// The decomposition's tags of this rank's particles (kinds_ and owners_), for local_particles.
+void SphSystem::retag() {
+  tags_.resize(layout_.n);
+  for (std::size_t i = 0; i < layout_.n; ++i)
+    tags_[i] = kinds_.empty() ? tag_of(ParticleKind::gas, -1) : tag_of(kinds_[i], owners_[i]);
+}
+
+// This rank's particles become `p` (their keys, kinds and owners with them), and its Morris
+// walls those its slab holds (`walls`: every wall's ρ then E); returns their state.
 std::vector<double> SphSystem::adopt(const parallel::LocalParticles& p, std::span<const double> walls) {
   const int D = params_.dimension;
   particles_.mass = p.mass;
   particles_.id = p.id;
-  kinds_.assign(p.size(), ParticleKind::gas);
-  owners_.assign(p.size(), -1);
+  keys_ = p.key;
+  tags_ = p.tag;
+  kinds_.resize(p.size());
+  owners_.resize(p.size());
+  for (auto& o : owned_) o.clear();
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    kinds_[i] = kind_of(p.tag[i]);
+    owners_[i] = owner_of(p.tag[i]);
+    if (owners_[i] >= 0) owned_[static_cast<std::size_t>(owners_[i])].push_back(i);
+  }
   layout_.n = p.size();
   own_walls();
   update_limit_mask();
@@ -468,14 +499,9 @@ std::vector<double> SphSystem::adopt(const parallel::LocalParticles& p, std::spa
 std::vector<double> SphSystem::distribute(const parallel::Communicator& comm, std::span<const double> y) {
   // Monaghan walls: their particles are fixed and read-only (every rank keeps them all) and
   // their repulsion acts on each rank's own gas. Morris walls: every rank holds their positions,
-  // each wall's ρ and E are its owner's (own_walls). The other kinds' particles follow the gas.
-  for (const auto& b : boundaries_)
-    if (b->kind() != BoundaryKind::monaghan && b->kind() != BoundaryKind::morris)
-      throw std::invalid_argument("runs on more than one rank take free, periodic, Monaghan and Morris wall sides "
-                                  "only so far (issue 13): inflow, outflow and re-entry need their boundary "
-                                  "particles exchanged too");
-  if (std::any_of(kinds_.begin(), kinds_.end(), [](ParticleKind k) { return k != ParticleKind::gas; }))
-    throw std::invalid_argument("distribute: boundary particles in the state (issue 13: not yet across ranks)");
+  // each wall's ρ and E are its owner's (own_walls). Inflow and buffer particles are in the
+  // state: they travel with the gas, their kind and owner with them (tags), and the flow
+  // boundaries act on each rank's particles between steps (update_particle_set).
   if (params_.scheme.modern() || layout_.n_alpha != 0)
     throw std::invalid_argument("runs on more than one rank take the paper's scheme only so far (issue 13): "
                                 "set sph.scheme = \"paper\" or run on one rank");
@@ -487,6 +513,9 @@ std::vector<double> SphSystem::distribute(const parallel::Communicator& comm, st
   walls.insert(walls.end(), v.wall_energies().begin(), v.wall_energies().end());
   domain_ = std::make_unique<parallel::Domain>(comm, params_.dimension, params_.wraps, params_.domain_min,
                                                params_.domain_max, params_.support_radius());
+  keys_.resize(layout_.n);  // the serial state index
+  std::iota(keys_.begin(), keys_.end(), std::int64_t{0});
+  retag();
   return adopt(domain_->decompose(local_particles(y.data())), walls);
 }
 
@@ -499,21 +528,24 @@ std::optional<std::vector<double>> SphSystem::migrate(std::span<const double> y)
   return adopt(*next, walls);
 }
 
-std::pair<ParticleConstants, std::vector<double>> SphSystem::gather(std::span<const double> y) const {
-  const parallel::LocalParticles all = domain_ ? domain_->gather(local_particles(y.data()))
-                                               : parallel::to_particles(local_particles(y.data()), params_.dimension);
+std::pair<ParticleSet, std::vector<double>> SphSystem::gather(std::span<const double> y) const {
+  if (!domain_) return {particle_set(), std::vector<double>(y.begin(), y.end())};
+  const parallel::LocalParticles all = domain_->gather(local_particles(y.data()));
   std::vector<double> state = state_of(all, params_.dimension);
   if (!all_walls_.empty()) {  // the layout's wall block: every wall's ρ, then E
-    if (domain_) {
-      const std::vector<double> walls = walls_everywhere(y.data());
-      if (domain_->communicator().is_root()) state.insert(state.end(), walls.begin(), walls.end());
-    } else {
-      const ConstStateView v(y.data(), layout_);
-      state.insert(state.end(), v.wall_densities().begin(), v.wall_densities().end());
-      state.insert(state.end(), v.wall_energies().begin(), v.wall_energies().end());
-    }
+    const std::vector<double> walls = walls_everywhere(y.data());
+    if (domain_->communicator().is_root()) state.insert(state.end(), walls.begin(), walls.end());
   }
-  return {ParticleConstants{all.mass, all.id}, state};
+  // The serial run's particle set: every particle's constants, kind and owner in key order.
+  ParticleSet set = particle_set();
+  set.constants = ParticleConstants{all.mass, all.id};
+  set.kinds.resize(all.size());
+  set.owners.resize(all.size());
+  for (std::size_t i = 0; i < all.size(); ++i) {
+    set.kinds[i] = kind_of(all.tag[i]);
+    set.owners[i] = owner_of(all.tag[i]);
+  }
+  return {std::move(set), std::move(state)};
 }
 
 // prepare or apply of every boundary, each with the state particles it owns.
@@ -564,16 +596,26 @@ std::optional<std::vector<double>> SphSystem::update_particle_set(double, std::s
       if (b->changes_particle_set() && b->acts_on_gas(x)) return b.get();
     return nullptr;
   };
-  // Quick scan: does any particle need an action?
-  bool act = false;
-  for (std::size_t i = 0; i < layout_.n && !act; ++i) {
+  auto acts = [&](std::size_t i) {
     const double* x = v.position(i);
-    act = owners_[i] >= 0 ? boundaries_[static_cast<std::size_t>(owners_[i])]->acts_on_own(x)
-                          : kinds_[i] == ParticleKind::gas && gas_action(x) != nullptr;
-  }
-  if (!act) return std::nullopt;
+    return owners_[i] >= 0 ? boundaries_[static_cast<std::size_t>(owners_[i])]->acts_on_own(x)
+                           : kinds_[i] == ParticleKind::gas && gas_action(x) != nullptr;
+  };
+  // Quick scan: does any particle need an action? (On several ranks: any rank's, below.)
+  bool act = false;
+  for (std::size_t i = 0; i < layout_.n && !act; ++i) act = acts(i);
+  if (!act && !domain_) return std::nullopt;
 
+  // On several ranks a new particle's id is not known here: it is the serial run's, which
+  // numbers the new ones in state order over every rank. They are given provisional ids from
+  // `provisional` on, and each particle an action took (an event) is recorded — its key, how
+  // many particles replace it, how many ids they took — for the renumbering below.
+  constexpr std::int64_t provisional = std::int64_t{1} << 62;
+  std::int64_t local_id = provisional;
+  std::int64_t& next_id = domain_ ? local_id : next_id_;
+  std::vector<double> events;  // (key, outputs, ids, index) per event, as doubles (exact below 2^53)
   std::vector<boundary::ParticleRecord> next;
+  auto act_on_all = [&] {
   next.reserve(layout_.n + 16);
   for (std::size_t i = 0; i < layout_.n; ++i) {
     boundary::ParticleRecord p;
@@ -587,17 +629,33 @@ std::optional<std::vector<double>> SphSystem::update_particle_set(double, std::s
     p.id = particles_.id[i];
     p.kind = kinds_[i];
     p.owner = owners_[i];
-    if (p.owner >= 0) {
-      boundaries_[static_cast<std::size_t>(p.owner)]->act_on_own(p, next, next_id_);
-    } else if (boundary::Boundary* b = p.kind == ParticleKind::gas ? gas_action(p.x.data()) : nullptr) {
-      b->act_on_gas(p, next, next_id_);
-    } else {
+    const std::size_t first = next.size();
+    const std::int64_t ids = next_id;
+    if (!act || !acts(i)) {
       next.push_back(p);
+      continue;
     }
+    if (p.owner >= 0) boundaries_[static_cast<std::size_t>(p.owner)]->act_on_own(p, next, next_id);
+    else gas_action(p.x.data())->act_on_gas(p, next, next_id);
+    if (domain_)
+      events.insert(events.end(), {double(keys_[i]), double(next.size() - first), double(next_id - ids), double(i)});
+  }
+  };
+  if (act) act_on_all();
+  std::vector<std::int64_t> keys;
+  if (domain_) {
+    const std::vector<double> all = domain_->all_gather(events);  // one collective when none
+    if (all.empty()) return std::nullopt;  // no rank's particle needs an action
+    if (!act) act_on_all();  // this rank's particles stay; their keys move
+    renumber(all, events, next, keys);
   }
   const std::vector<double> walls_rho(v.wall_densities().begin(), v.wall_densities().end());
   const std::vector<double> walls_e(v.wall_energies().begin(), v.wall_energies().end());
   rebuild(next);
+  if (domain_) {
+    keys_ = std::move(keys);
+    retag();
+  }
   std::vector<double> out(layout_.size());
   StateView w(out.data(), layout_);
   for (std::size_t i = 0; i < next.size(); ++i) {
@@ -611,6 +669,52 @@ std::optional<std::vector<double>> SphSystem::update_particle_set(double, std::s
   std::copy(walls_rho.begin(), walls_rho.end(), w.wall_densities().begin());
   std::copy(walls_e.begin(), walls_e.end(), w.wall_energies().begin());
   return out;
+}
+
+// A decomposed update_particle_set's renumbering: `all` holds every rank's events (key, outputs
+// c, ids taken, index on its rank), `events` this rank's. The serial run's next state lists,
+// for each particle in key order, what replaced it, so a particle of old key k that no action
+// took gets k plus Σ (c − 1) over the events of smaller keys, and the j-th particle replacing
+// an event's gets that plus j; the serial run takes new ids in the same order, so an event's
+// new ids follow next_id_ plus the ids every event of smaller key took. `keys` gets the keys of
+// `next` (this rank's new particles, in key order), whose provisional ids become the serial ones.
+void SphSystem::renumber(const std::vector<double>& all, const std::vector<double>& events,
+                         std::vector<boundary::ParticleRecord>& next, std::vector<std::int64_t>& keys) {
+  constexpr std::size_t stride = 4;
+  constexpr std::int64_t provisional = std::int64_t{1} << 62;
+  const std::size_t m = all.size() / stride;
+  std::vector<std::size_t> order(m);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return all[a * stride] < all[b * stride]; });
+  // Per event in key order: its key; the keys' shift and the ids taken by the events before it.
+  std::vector<std::int64_t> event_key(m), shift(m + 1, 0), ids_before(m + 1, 0);
+  for (std::size_t r = 0; r < m; ++r) {
+    const double* e = &all[order[r] * stride];
+    event_key[r] = static_cast<std::int64_t>(e[0]);
+    shift[r + 1] = shift[r] + static_cast<std::int64_t>(e[1]) - 1;
+    ids_before[r + 1] = ids_before[r] + static_cast<std::int64_t>(e[2]);
+  }
+  keys.resize(next.size());
+  std::size_t i = 0, ev = 0;    // the next particle of `next`, this rank's next event
+  std::int64_t provisional_seen = 0;  // provisional ids this rank's earlier events took
+  for (std::size_t old = 0; old < layout_.n; ++old) {
+    // The events of keys below this one, and so its new key.
+    const auto r = static_cast<std::size_t>(std::lower_bound(event_key.begin(), event_key.end(), keys_[old]) -
+                                            event_key.begin());
+    const std::int64_t k = keys_[old] + shift[r];
+    if (ev * stride >= events.size() || static_cast<std::size_t>(events[ev * stride + 3]) != old) {
+      keys[i++] = k;  // no action took it
+      continue;
+    }
+    const auto c = static_cast<std::size_t>(events[ev * stride + 1]);
+    for (std::size_t j = 0; j < c; ++j, ++i) {
+      keys[i] = k + static_cast<std::int64_t>(j);
+      if (next[i].id >= provisional) next[i].id = next_id_ + ids_before[r] + (next[i].id - provisional - provisional_seen);
+    }
+    provisional_seen += static_cast<std::int64_t>(events[ev * stride + 2]);
+    ++ev;
+  }
+  next_id_ += ids_before[m];
 }
 
 // "x_min (inflow)": boundary b's side and kind, for messages.

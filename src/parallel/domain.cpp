@@ -25,30 +25,44 @@ constexpr int recut_interval = 10;
 // and re-initialising the integrator); a real imbalance lasts.
 constexpr int looks_out_of_balance = 2;
 
-// One particle as it travels between ranks: D positions, D velocities, ρ, E, m, and the id's
-// bits in a double.
-std::size_t record_size(int D) { return 2 * std::size_t(D) + 4; }
+// One particle as it travels between ranks: D positions, D velocities, ρ, E, m and the key's
+// bits in a double; a whole particle (migration, gather: `full`) adds the id's bits and the tag.
+// A halo copy needs no more than its key: the order of its sums.
+std::size_t record_size(int D, bool full) { return 2 * std::size_t(D) + (full ? 6 : 4); }
 
-void pack(const ParticleView& p, std::size_t i, int D, std::vector<double>& out) {
+double as_bits(std::int64_t v) {
+  double b;
+  std::memcpy(&b, &v, sizeof b);
+  return b;
+}
+std::int64_t from_bits(double b) {
+  std::int64_t v;
+  std::memcpy(&v, &b, sizeof v);
+  return v;
+}
+
+void pack(const ParticleView& p, std::size_t i, int D, bool full, std::vector<double>& out) {
   for (int d = 0; d < D; ++d) out.push_back(p.position[i * D + d]);
   for (int d = 0; d < D; ++d) out.push_back(p.velocity[i * D + d]);
   out.push_back(p.density[i]);
   out.push_back(p.energy[i]);
   out.push_back(p.mass[i]);
-  double bits;
-  std::memcpy(&bits, &p.id[i], sizeof bits);
-  out.push_back(bits);
+  out.push_back(as_bits(p.key[i]));
+  if (!full) return;
+  out.push_back(as_bits(p.id[i]));
+  out.push_back(p.tag ? double(p.tag[i]) : 0.0);  // exact: an int32
 }
 
-void append(const double* r, int D, LocalParticles& p) {
+void append(const double* r, int D, bool full, LocalParticles& p) {
   for (int d = 0; d < D; ++d) p.position.push_back(r[d]);
   for (int d = 0; d < D; ++d) p.velocity.push_back(r[D + d]);
   p.density.push_back(r[2 * D]);
   p.energy.push_back(r[2 * D + 1]);
   p.mass.push_back(r[2 * D + 2]);
-  std::int64_t id;
-  std::memcpy(&id, &r[2 * D + 3], sizeof id);
-  p.id.push_back(id);
+  p.key.push_back(from_bits(r[2 * D + 3]));
+  if (!full) return;
+  p.id.push_back(from_bits(r[2 * D + 4]));
+  p.tag.push_back(static_cast<std::int32_t>(r[2 * D + 5]));
 }
 
 void append(const ParticleView& from, std::size_t i, int D, LocalParticles& p) {
@@ -57,72 +71,77 @@ void append(const ParticleView& from, std::size_t i, int D, LocalParticles& p) {
   p.density.push_back(from.density[i]);
   p.energy.push_back(from.energy[i]);
   p.mass.push_back(from.mass[i]);
+  p.key.push_back(from.key[i]);
   p.id.push_back(from.id[i]);
+  p.tag.push_back(from.tag ? from.tag[i] : 0);
 }
 
-void reserve(LocalParticles& p, std::size_t n, int D) {
+void reserve(LocalParticles& p, std::size_t n, int D, bool full) {
   p.position.reserve(n * D);
   p.velocity.reserve(n * D);
   p.density.reserve(n);
   p.energy.reserve(n);
   p.mass.reserve(n);
+  p.key.reserve(n);
+  if (!full) return;
   p.id.reserve(n);
+  p.tag.reserve(n);
 }
 
-// The records of `buffer` as particles in id order.
-LocalParticles sorted_records(const std::vector<double>& buffer, int D) {
-  const std::size_t rs = record_size(D), n = buffer.size() / rs;
-  std::vector<std::int64_t> ids(n);
-  for (std::size_t k = 0; k < n; ++k) std::memcpy(&ids[k], &buffer[k * rs + 2 * D + 3], sizeof(std::int64_t));
+// The records of `buffer` as particles in key order.
+LocalParticles sorted_records(const std::vector<double>& buffer, int D, bool full) {
+  const std::size_t rs = record_size(D, full), n = buffer.size() / rs;
+  std::vector<std::int64_t> keys(n);
+  for (std::size_t k = 0; k < n; ++k) keys[k] = from_bits(buffer[k * rs + 2 * D + 3]);
   std::vector<std::size_t> order(n);
   std::iota(order.begin(), order.end(), std::size_t{0});
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return ids[a] < ids[b]; });
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return keys[a] < keys[b]; });
   LocalParticles p;
-  reserve(p, n, D);
-  for (std::size_t k : order) append(&buffer[k * rs], D, p);
+  reserve(p, n, D, full);
+  for (std::size_t k : order) append(&buffer[k * rs], D, full, p);
   return p;
 }
 
-// `own` (id order) and `halo` (id order, no id in both) merged into m in id order, as runs of
-// own particles between the others, each run copied whole.
-void merge(const ParticleView& own, const LocalParticles& halo, int D, LocalParticles& m) {
-  const std::size_t n = own.n + halo.size();
+// `own` and `other` (whole particles, each in key order, no key in both) merged into m in key
+// order, as runs of own particles between the others, each run copied whole.
+void merge(const LocalParticles& own, const LocalParticles& other, int D, LocalParticles& m) {
+  const std::size_t n = own.size() + other.size();
   m.position.resize(n * D);
   m.velocity.resize(n * D);
   m.density.resize(n);
   m.energy.resize(n);
   m.mass.resize(n);
+  m.key.resize(n);
   m.id.resize(n);
+  m.tag.resize(n);
+  auto copy = [&](const LocalParticles& from, std::size_t begin, std::size_t end, std::size_t to) {
+    std::copy(from.position.begin() + begin * D, from.position.begin() + end * D, m.position.begin() + to * D);
+    std::copy(from.velocity.begin() + begin * D, from.velocity.begin() + end * D, m.velocity.begin() + to * D);
+    std::copy(from.density.begin() + begin, from.density.begin() + end, m.density.begin() + to);
+    std::copy(from.energy.begin() + begin, from.energy.begin() + end, m.energy.begin() + to);
+    std::copy(from.mass.begin() + begin, from.mass.begin() + end, m.mass.begin() + to);
+    std::copy(from.key.begin() + begin, from.key.begin() + end, m.key.begin() + to);
+    std::copy(from.id.begin() + begin, from.id.begin() + end, m.id.begin() + to);
+    std::copy(from.tag.begin() + begin, from.tag.begin() + end, m.tag.begin() + to);
+  };
   std::size_t i = 0, k = 0;  // next own particle, next merged slot
-  for (std::size_t j = 0; j <= halo.size(); ++j) {
-    // Own particles before halo particle j (all that are left after the last).
-    const std::size_t end = j < halo.size() ? static_cast<std::size_t>(std::lower_bound(own.id + i, own.id + own.n, halo.id[j]) - own.id) : own.n;
-    if (end > i) {
-      std::copy(own.position + i * D, own.position + end * D, m.position.begin() + k * D);
-      std::copy(own.velocity + i * D, own.velocity + end * D, m.velocity.begin() + k * D);
-      std::copy(own.density + i, own.density + end, m.density.begin() + k);
-      std::copy(own.energy + i, own.energy + end, m.energy.begin() + k);
-      std::copy(own.mass + i, own.mass + end, m.mass.begin() + k);
-      std::copy(own.id + i, own.id + end, m.id.begin() + k);
-      k += end - i;
-      i = end;
-    }
-    if (j == halo.size()) break;
-    for (int d = 0; d < D; ++d) {
-      m.position[k * D + d] = halo.position[j * D + d];
-      m.velocity[k * D + d] = halo.velocity[j * D + d];
-    }
-    m.density[k] = halo.density[j];
-    m.energy[k] = halo.energy[j];
-    m.mass[k] = halo.mass[j];
-    m.id[k] = halo.id[j];
-    ++k;
+  for (std::size_t j = 0; j <= other.size(); ++j) {
+    // Own particles before particle j of the others (all that are left after the last).
+    const std::size_t end =
+        j < other.size()
+            ? static_cast<std::size_t>(std::lower_bound(own.key.begin() + i, own.key.end(), other.key[j]) - own.key.begin())
+            : own.size();
+    copy(own, i, end, k);
+    k += end - i;
+    i = end;
+    if (j == other.size()) break;
+    copy(other, j, j + 1, k++);
   }
 }
 
-bool in_id_order(const ParticleView& p) {
+bool in_key_order(const ParticleView& p) {
   for (std::size_t i = 1; i < p.n; ++i)
-    if (!(p.id[i - 1] < p.id[i])) return false;
+    if (!(p.key[i - 1] < p.key[i])) return false;
   return true;
 }
 
@@ -130,12 +149,12 @@ bool in_id_order(const ParticleView& p) {
 
 ParticleView ParticleView::of(const LocalParticles& p) {
   return ParticleView{p.position.data(), p.velocity.data(), p.density.data(), p.energy.data(), p.mass.data(),
-                      p.id.data(), p.size()};
+                      p.key.data(),      p.id.data(),       p.tag.empty() ? nullptr : p.tag.data(), p.size()};
 }
 
 LocalParticles to_particles(const ParticleView& v, int D) {
   LocalParticles p;
-  reserve(p, v.n, D);
+  reserve(p, v.n, D, true);
   for (std::size_t i = 0; i < v.n; ++i) append(v, i, D, p);
   return p;
 }
@@ -273,7 +292,7 @@ void Domain::recut_by_histogram(const ParticleView& own, double weight) {
 }
 
 LocalParticles Domain::decompose(const ParticleView& all) {
-  if (!in_id_order(all)) throw std::invalid_argument("Domain::decompose: the particles are not in id order");
+  if (!in_key_order(all)) throw std::invalid_argument("Domain::decompose: the particles are not in key order");
   const int D = dimension_;
   std::vector<double> xs(all.n);
   for (std::size_t i = 0; i < all.n; ++i) xs[i] = all.position[i * D + axis_];
@@ -365,7 +384,7 @@ void Domain::halo_ranges(const ParticleView& own, const std::vector<double>& sta
     }
     if (!meets) continue;
     for (std::size_t i = 0; i < n; ++i)
-      if (in_band(cell[i], first, last)) pack(own, i, D, send[q]);
+      if (in_band(cell[i], first, last)) pack(own, i, D, false, send[q]);
   }
 }
 
@@ -453,7 +472,7 @@ int Domain::exchange(const ParticleView& own, const double* fixed, std::size_t n
   if (D == 2) halo_ranges<2>(own, all, stride, send_);
   if (D == 3) halo_ranges<3>(own, all, stride, send_);
   const std::vector<double> received = all_to_all(comm_, send_, stats_.bytes_sent);
-  c.copies = sorted_records(received, D);
+  c.copies = sorted_records(received, D, false);
   ++stats_.evaluations;
   stats_.halo_particles += static_cast<long long>(c.copies.size());
   stats_.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
@@ -489,6 +508,7 @@ std::vector<double> Domain::all_gather(std::span<const double> mine) const {
   MPI_Allgather(&m, 1, MPI_INT, counts.data(), 1, MPI_INT, comm_.mpi_comm());
   for (int q = 0; q < P; ++q) displs[q + 1] = displs[q] + counts[q];
   std::vector<double> all(static_cast<std::size_t>(displs[P]));
+  if (displs[P] == 0) return all;  // every rank knows: nothing to send
   MPI_Allgatherv(mine.data(), m, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, comm_.mpi_comm());
   return all;
 }
@@ -545,18 +565,18 @@ std::optional<LocalParticles> Domain::migrate(const ParticleView& own) {
   }
   std::vector<std::vector<double>> send(static_cast<std::size_t>(P));
   LocalParticles stay;
-  reserve(stay, own.n, D);
+  reserve(stay, own.n, D, true);
   for (std::size_t i = 0; i < own.n; ++i) {
     const int q = owner(own.position[i * D + axis_]);
     if (q == me) append(own, i, D, stay);
-    else pack(own, i, D, send[q]);
+    else pack(own, i, D, true, send[q]);
   }
   MPI_Allreduce(MPI_IN_PLACE, &moving, 1, MPI_LONG_LONG, MPI_SUM, comm_.mpi_comm());
   long long bytes = 0;
   const std::vector<double> received = all_to_all(comm_, send, bytes);
-  LocalParticles arrived = sorted_records(received, D);
+  const LocalParticles arrived = sorted_records(received, D, true);
   LocalParticles next;
-  merge(ParticleView::of(stay), arrived, D, next);
+  merge(stay, arrived, D, next);
   ++stats_.migrations;
   stats_.migrated_particles += moving;
   stats_.seconds += std::chrono::duration<double>(Clock::now() - t0).count();
@@ -566,15 +586,15 @@ std::optional<LocalParticles> Domain::migrate(const ParticleView& own) {
 LocalParticles Domain::gather(const ParticleView& own) const {
   const int D = dimension_, P = comm_.size();
   std::vector<double> mine;
-  mine.reserve(own.n * record_size(D));
-  for (std::size_t i = 0; i < own.n; ++i) pack(own, i, D, mine);
+  mine.reserve(own.n * record_size(D, true));
+  for (std::size_t i = 0; i < own.n; ++i) pack(own, i, D, true, mine);
   const int m = as_count(mine.size());
   std::vector<int> counts(static_cast<std::size_t>(P)), displs(static_cast<std::size_t>(P) + 1, 0);
   MPI_Gather(&m, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm_.mpi_comm());
   for (int q = 0; q < P; ++q) displs[q + 1] = displs[q] + counts[q];
   std::vector<double> all(comm_.is_root() ? static_cast<std::size_t>(displs[P]) : 0);
   MPI_Gatherv(mine.data(), m, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, comm_.mpi_comm());
-  return comm_.is_root() ? sorted_records(all, D) : LocalParticles{};
+  return comm_.is_root() ? sorted_records(all, D, true) : LocalParticles{};
 }
 
 #else  // built without MPI: one rank, never decomposed

@@ -14,12 +14,13 @@
 // box of all particles — in a fixed order, particles within a cell in the order of their state
 // index, and adds every contribution to a particle in that order (src/hydro/pair_traversal.hpp).
 // Each rank here evaluates the Rhs on its own particles merged with halo copies of every other
-// rank's particle in a cell next to (or in) a cell holding one of its own, ordered by id — the
-// serial state index of a gas-only scene, whose particle set never changes —, on the grid of
-// the whole problem (the global bounding box and count: CellList::set_extent). A particle it
+// rank's particle in a cell next to (or in) a cell holding one of its own, ordered by key (the
+// serial state index; a flow boundary's new and removed particles renumber it, as the serial
+// run's state does), on the grid of the whole problem (the global bounding box and count:
+// CellList::set_extent). A particle it
 // owns then sees the same neighbours in the same cells in the same order, and its sums are the
 // serial ones bit for bit; the step limits of owned particles only (a halo copy's sums lack its
-// own neighbours) are reduced with a global minimum. The state stays in id order on every rank.
+// own neighbours) are reduced with a global minimum. The state stays in key order on every rank.
 //
 // Every function here is collective: every rank of the communicator calls it, in the same order.
 #pragma once
@@ -40,18 +41,25 @@
 namespace sphark::parallel {
 
 // The particles of one rank as the decomposition moves them: D positions and velocities per
-// particle, density, energy, mass and id, in id order.
+// particle, density, energy, mass, key, id and tag, in key order. The key is the particle's
+// index in the serial run's state (the order of its sums: the decomposition keeps it, the
+// system renumbers it when particles are created or removed); the id is its name; the tag is
+// the system's label (its kind and owning boundary), carried along. Halo copies (exchange)
+// carry the key only: id and tag are empty.
 struct LocalParticles {
   std::vector<double> position, velocity, density, energy, mass;
-  std::vector<std::int64_t> id;
-  std::size_t size() const { return id.size(); }
+  std::vector<std::int64_t> key, id;
+  std::vector<std::int32_t> tag;
+  std::size_t size() const { return key.size(); }
 };
 
-// A rank's particles where they are (the state's arrays, the system's masses and ids): the
-// same fields, read in place — the Rhs copies nothing to exchange its halo.
+// A rank's particles where they are (the state's arrays, the system's masses, keys, ids and
+// tags; tag null: all 0): the same fields, read in place — the Rhs copies nothing to exchange
+// its halo.
 struct ParticleView {
   const double *position = nullptr, *velocity = nullptr, *density = nullptr, *energy = nullptr, *mass = nullptr;
-  const std::int64_t* id = nullptr;
+  const std::int64_t *key = nullptr, *id = nullptr;
+  const std::int32_t* tag = nullptr;
   std::size_t n = 0;
   static ParticleView of(const LocalParticles& p);
 };
@@ -78,11 +86,11 @@ class Domain {
   int axis() const { return axis_; }
 
   // The initial cut of `all` — every particle, the same on every rank (the set-up is made on
-  // each) —: the particles this rank keeps, in id order.
+  // each), in key order —: the particles this rank keeps, in key order.
   LocalParticles decompose(const ParticleView& all);
 
   // The Rhs's halo on this rank: copies of the other ranks' particles that its own `own` need
-  // (in id order), and the grid extent of all ranks' particles and of the n_fixed read-only
+  // (in key order), and the grid extent of all ranks' particles and of the n_fixed read-only
   // particles every rank holds (walls: positions `fixed`, D per particle).
   struct Combined {
     LocalParticles copies;
@@ -108,7 +116,8 @@ class Domain {
   // The rank that owns a point of coordinate x along axis() (wrapped on a periodic axis).
   int owner(double x) const;
 
-  // Every rank's `mine`, concatenated in rank order, on every rank.
+  // Every rank's `mine`, concatenated in rank order, on every rank (one collective when every
+  // rank's is empty, two otherwise).
   std::vector<double> all_gather(std::span<const double> mine) const;
 
   // Between steps: when some particle is a kernel support past its rank's slab (or the counts
@@ -117,7 +126,7 @@ class Domain {
   // rank).
   std::optional<LocalParticles> migrate(const ParticleView& own);
 
-  // Every rank's particles on rank 0, in id order (the others get an empty set).
+  // Every rank's particles on rank 0, in key order (the others get an empty set).
   LocalParticles gather(const ParticleView& own) const;
 
   const ExchangeStats& stats() const { return stats_; }

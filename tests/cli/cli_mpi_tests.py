@@ -12,7 +12,8 @@ set changes).
 decomposed_CASE_METHOD (step 2, domain decomposition): on 2, 3 and 4 ranks (oversubscribed) every
 snapshot is bitwise that of the plain run — rk2 and ARKODE fixed-step, shock_tube_2d,
 galactic_disk_2d, sound_wave_1d (a periodic seam between ranks), wall_monaghan_2d and
-wall_morris_2d (walls), rk2 on shock_tube_3d —; the diagnostics' times, steps and evaluations are the same and their
+wall_morris_2d (walls), channel_subsonic_2d (inflow and buffered outflow) and reentry_2d
+(re-entry), rk2 on shock_tube_3d —; the diagnostics' times, steps and evaluations are the same and their
 totals equal to round-off (summed over ranks in another order). decomposed_shock_tube_2d_adaptive:
 adaptive ARKODE and CVODE, whose norms are sums over ranks (and which restart when particles
 migrate), agree with the plain run to their tolerance.
@@ -20,8 +21,9 @@ migrate), agree with the plain run to their tolerance.
 failure_np3: a run that blows up (K = 1.9) stops every rank with the plain run's one message and
 exit 1, its snapshots (the last accepted state last) bitwise the plain run's.
 restart_across_rank_counts: a file written on 3 ranks restarts on 2 and on one process, bitwise
-the uninterrupted run (shock_tube_2d; wall_morris_2d, whose walls' ρ and E change owners). rank_killed: rank 1 of 2 killed mid-run: the job ends, the file opens with
-every snapshot complete. refused_np2: on 2 ranks every command but run, a case with walls and an
+the uninterrupted run (shock_tube_2d; wall_morris_2d, whose walls' ρ and E change owners;
+channel_subsonic_2d, whose inflow and buffer particles are in the file's boundary group). rank_killed: rank 1 of 2 killed mid-run: the job ends, the file opens with
+every snapshot complete. refused_np2: on 2 ranks every command but run, the modern scheme and an
 output that cannot be written end with one message, their exit status, no file written, within
 a timeout (no rank waits for another).
 mpirun is run as root with OMPI_ALLOW_RUN_AS_ROOT(_CONFIRM) and --oversubscribe, as in CI.
@@ -150,6 +152,15 @@ DECOMPOSED = {
     # state, their mirror values from its gas and the copies, shared with every rank each Rhs):
     # to t = 0.4 (853 steps; the rarefaction has lowered the left wall's densities to 0.92).
     "wall_morris_2d": ["--set", "output.times=[0.2, 0.4]"],
+    # Inflow at x = -1 (its zone's particles on the first rank, new ones made there), a buffered
+    # outflow at x = 1 (gas becomes buffer particles, which leave) on the last: both change the
+    # serial state's order, which the ranks' keys follow (renumbered over all ranks at each
+    # event), and the new ids are the serial run's. To t = 1 (half a layer of the lattice
+    # enters every 0.01).
+    "channel_subsonic_2d": ["--set", "particles.count=2000", "--set", "output.times=[0.5, 1.0]"],
+    # Re-entry at both ends: a particle leaving at x = 1 comes back at x = -1 with a new id — from
+    # the last rank to the first, across the seam of the search's periodic x axis.
+    "reentry_2d": ["--set", "particles.count=2000", "--set", "output.times=[0.5, 1.0]"],
 }
 DECOMPOSED_METHODS = {"shock_tube_3d": ("rk2",)}
 DIAGNOSTICS_EXACT = ("time", "dt", "step")
@@ -279,10 +290,14 @@ def test_restart_across_rank_counts(tmp):
     # no history; the snapshot holds the unwrapped positions of the periodic axis: docs/output.md).
     # wall_morris_2d: the Morris walls' ρ and E (the file's boundary group) go back to the ranks
     # that own them on the new count.
-    runs = [("shock_tube_2d", "rk2", 0.01), ("shock_tube_2d", "arkode_fixed", 0.01), ("wall_morris_2d", "rk2", 0.1)]
-    for case_name, method, t1 in runs:
+    # channel_subsonic_2d: the inflow zone's and the outflow buffer's particles (the file's boundary
+    # group, with their kinds and owners) go back to the ranks whose slabs hold them, the next id
+    # with them, and the run goes on creating and removing particles.
+    runs = [("shock_tube_2d", "rk2", 0.01, []), ("shock_tube_2d", "arkode_fixed", 0.01, []),
+            ("wall_morris_2d", "rk2", 0.1, []), ("channel_subsonic_2d", "rk2", 0.3, ["--set", "particles.count=2000"])]
+    for case_name, method, t1, extra in runs:
         case = os.path.join(SRC, "cases", case_name + ".toml")
-        base_args = ["run", case, "--threads", "1", "-q", "-f"] + METHODS[method]
+        base_args = ["run", case, "--threads", "1", "-q", "-f"] + METHODS[method] + extra
         full = ["--set", "output.times=[%r, %r]" % (t1, 2 * t1)]
         for args, ranks in [(base_args + full + ["-o", "full.h5"], None),
                             (base_args + ["--set", "output.times=[%r]" % t1, "-o", "np3.h5"], 3),
@@ -383,8 +398,8 @@ def test_refused_np2(tmp):
         "compare": (["compare", "first.h5"], 2, "only `sphark run` is domain-decomposed"),
         "bench rhs": (["bench", "rhs", "--dims", "1"], 2, "only `sphark run` is domain-decomposed"),
         "--version": (["--version"], 2, "only `sphark run` is domain-decomposed"),
-        "run channel_subsonic_2d": (["run", os.path.join(SRC, "cases", "channel_subsonic_2d.toml"), "-o", "np2.h5"], 2,
-                                    "free, periodic, Monaghan and Morris wall sides only so far"),
+        "run sph.scheme=modern": (["run", case, "-o", "np2.h5", "--set", "sph.scheme=modern"], 2,
+                                  "take the paper's scheme only so far"),
         "run -o /nonexistent/x.h5": (["run", case, "-o", "/nonexistent/dir/x.h5"], 3, "does not exist"),
     }
     for label, (args, status, text_expected) in commands.items():

@@ -171,7 +171,9 @@ class SphSystem final : public OdeSystem {
 
   // Between steps (DESIGN "BoundaryActions"): inflow, outflow and re-entry on the state y.
   // Returns the new state when particles were created, removed or reset — the integrator must
-  // then be re-initialised with it — or nothing.
+  // then be re-initialised with it — or nothing. Decomposed: collective, on this rank's
+  // particles, with the serial run's order and new ids, and a new state on every rank when any
+  // rank's particles changed (distribute).
   bool has_particle_actions() const;
   std::optional<std::vector<double>> update_particle_set(double t, std::span<const double> y);
 
@@ -192,18 +194,19 @@ class SphSystem final : public OdeSystem {
   // Domain decomposition over the ranks of `comm` (issue 13; src/parallel/domain.hpp): keeps
   // this rank's share of the particles of `y` — the whole set-up's state, the same on every
   // rank — and returns its state; the Rhs then exchanges halo copies with the other ranks, and
-  // its step limits are global. Gas with free, periodic, Monaghan and Morris wall sides, the
-  // paper's scheme (std::invalid_argument otherwise: boundary particles that follow the gas,
-  // the modern scheme). Collective, like everything below.
+  // its step limits are global. Every boundary kind, the paper's scheme (std::invalid_argument
+  // for the modern scheme). Collective, like everything below, and update_particle_set with it.
   std::vector<double> distribute(const parallel::Communicator& comm, std::span<const double> y);
   bool distributed() const { return domain_ != nullptr; }
   const parallel::Domain* domain() const { return domain_.get(); }
   // Between steps: each particle to the rank that owns its position now. This rank's new state,
   // or nothing when no particle changed rank (the same on every rank).
   std::optional<std::vector<double>> migrate(std::span<const double> y);
-  // Every rank's particles on rank 0, in id order: their constants and state (the layout of the
-  // gas and every Morris wall, total_wall_count()); empty on the other ranks.
-  std::pair<ParticleConstants, std::vector<double>> gather(std::span<const double> y) const;
+  // Every rank's particles on rank 0, in the serial run's order: their particle set (constants,
+  // kinds, owners; next id and sides) and state (the layout of the moving particles and every
+  // Morris wall, total_wall_count()); the particles are empty on the other ranks. Not
+  // decomposed: this system's particle set and y.
+  std::pair<ParticleSet, std::vector<double>> gather(std::span<const double> y) const;
 
  private:
   int evaluate_distributed(double t, const double* y, double* ydot);
@@ -250,6 +253,13 @@ class SphSystem final : public OdeSystem {
   std::vector<double> walls_everywhere(const double* y) const;
   void share_walls();
   std::vector<double> adopt(const parallel::LocalParticles& p, std::span<const double> walls);
+  // Decomposed particle sets: each particle's serial state index (its key: the order of its
+  // sums) and its kind and owner as the decomposition carries them (tags).
+  std::vector<std::int64_t> keys_;
+  std::vector<std::int32_t> tags_;
+  void retag();
+  void renumber(const std::vector<double>& all, const std::vector<double>& events,
+                std::vector<boundary::ParticleRecord>& next, std::vector<std::int64_t>& keys);
 };
 
 // A system of gas particles only (tests, benchmarks, set-up); throws std::invalid_argument for

@@ -311,17 +311,35 @@ CellList<D>& Domain::grid() {
 }
 
 // This rank's span along the axis, of its particles and the `reach` points: on a periodic axis
-// the first and last cell (its cells are the domain's, known before the extent), else the
+// an arc of the ring of cells (its cells are the domain's, known before the extent), else the
 // least and largest coordinate (the cells follow from the extent, monotonically). Empty:
-// (+inf, −inf).
+// (+inf, −inf). The arc runs from the least to the largest cell offset from the cell at the
+// centre of the rank's slab, each offset taken in (−na/2, na/2]: it holds every cell of the
+// rank's particles whatever the centre, and is the shortest when they lie within half the ring
+// around it — as they do, a particle living at most a support past its slab (migrate()). (The
+// least and largest cell index instead span the whole ring for a slab with a particle just past
+// the seam: a re-entered particle, or one drifting across a periodic side, made every other
+// rank send this one all its particles.)
 template <int D>
 void Domain::local_range(const ParticleView& own, std::span<const double> reach, double range[2]) {
   CellList<D>& g = grid<D>();
   const bool periodic = g.periodic(axis_);
   range[0] = std::numeric_limits<double>::infinity();
   range[1] = -range[0];
+  long long centre = 0, na = 1;
+  if (periodic) {
+    const int q = comm_.rank();
+    const double a = std::max(cuts_[q], lo_[axis_]), b = std::min(cuts_[q + 1], hi_[axis_]);
+    centre = static_cast<long long>(g.cell_coordinate(axis_, a <= b ? 0.5 * (a + b) : a));
+    na = static_cast<long long>(g.cells()[axis_]);
+  }
   auto add = [&](double x) {
-    const double v = periodic ? double(g.cell_coordinate(axis_, x)) : x;
+    double v = x;
+    if (periodic) {
+      long long o = ((static_cast<long long>(g.cell_coordinate(axis_, x)) - centre) % na + na) % na;  // [0, na)
+      if (2 * o > na) o -= na;
+      v = double(centre + o);
+    }
     range[0] = std::min(range[0], v);
     range[1] = std::max(range[1], v);
   };

@@ -185,6 +185,16 @@ def decomposed_runs(tmp, case, method, ranks):
             fail("mpirun -np %d -v: no line on the halo exchange: %s" % (p, err))
         m = re.search(r"migrated in (\d+) steps", err)
         files[p] = (out, int(m.group(1)) if m else -1)
+        # The halo is what the neighbours need: rank 0 sends about what it receives (slabs of
+        # equal counts; one halo record is (2D + 4) doubles). A span that covers the whole ring
+        # of a periodic axis made rank 0 send its every particle to a neighbour holding one just
+        # past the seam (reentry_2d: 56 times what it received); 4 leaves room for unequal
+        # neighbours.
+        h = re.search(r"halo copies received ([0-9.e+]+) and bytes sent ([0-9.e+]+) per Rhs", err)
+        dim = 3 if "3d" in case else 1 if "1d" in case else 2
+        if h and float(h.group(2)) > 4 * float(h.group(1)) * (2 * dim + 4) * 8:
+            fail("np %d: rank 0 sent %s bytes per Rhs for %s halo copies received: more than its neighbours need"
+                 % (p, h.group(2), h.group(1)))
         print("np %d: %s" % (p, [l for l in err.splitlines() if "halo copies" in l]))
     return files
 

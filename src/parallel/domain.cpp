@@ -139,6 +139,23 @@ void merge(const LocalParticles& own, const LocalParticles& other, int D, LocalP
   }
 }
 
+// The least coordinate of n points (D per point) along each axis in box[0 … D), the negated
+// largest in box[D … 2D) (a minimum too, for the one reduction over the ranks): min and max are
+// exact in any order, so one pass per axis that vectorises (+inf when n = 0).
+template <int D>
+void bounding_box(const double* p, std::size_t n, double* box) {
+  for (int d = 0; d < D; ++d) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+#pragma omp simd reduction(min : lo) reduction(max : hi)
+    for (std::size_t i = 0; i < n; ++i) {
+      lo = std::min(lo, p[i * D + d]);
+      hi = std::max(hi, p[i * D + d]);
+    }
+    box[d] = lo;
+    box[D + d] = -hi;
+  }
+}
+
 bool in_key_order(const ParticleView& p) {
   for (std::size_t i = 1; i < p.n; ++i)
     if (!(p.key[i - 1] < p.key[i])) return false;
@@ -321,27 +338,29 @@ CellList<D>& Domain::grid() {
 // the seam: a re-entered particle, or one drifting across a periodic side, made every other
 // rank send this one all its particles.)
 template <int D>
-void Domain::local_range(const ParticleView& own, std::span<const double> reach, double range[2]) {
+void Domain::local_range(const ParticleView& own, std::span<const double> reach, const double* box, double range[2]) {
   CellList<D>& g = grid<D>();
   const bool periodic = g.periodic(axis_);
   range[0] = std::numeric_limits<double>::infinity();
   range[1] = -range[0];
-  long long centre = 0, na = 1;
-  if (periodic) {
-    const int q = comm_.rank();
-    const double a = std::max(cuts_[q], lo_[axis_]), b = std::min(cuts_[q + 1], hi_[axis_]);
-    centre = static_cast<long long>(g.cell_coordinate(axis_, a <= b ? 0.5 * (a + b) : a));
-    na = static_cast<long long>(g.cells()[axis_]);
-  }
-  auto add = [&](double x) {
-    double v = x;
-    if (periodic) {
-      long long o = ((static_cast<long long>(g.cell_coordinate(axis_, x)) - centre) % na + na) % na;  // [0, na)
-      if (2 * o > na) o -= na;
-      v = double(centre + o);
+  if (!periodic) {  // the particles' from their bounding box (box: least, then −largest), the reach points'
+    range[0] = own.n ? box[axis_] : range[0];
+    range[1] = own.n ? -box[D + axis_] : range[1];
+    for (const double x : reach) {
+      range[0] = std::min(range[0], x);
+      range[1] = std::max(range[1], x);
     }
-    range[0] = std::min(range[0], v);
-    range[1] = std::max(range[1], v);
+    return;
+  }
+  const int q = comm_.rank();
+  const double a = std::max(cuts_[q], lo_[axis_]), b = std::min(cuts_[q + 1], hi_[axis_]);
+  const auto centre = static_cast<long long>(g.cell_coordinate(axis_, a <= b ? 0.5 * (a + b) : a));
+  const auto na = static_cast<long long>(g.cells()[axis_]);
+  auto add = [&](double x) {
+    long long o = ((static_cast<long long>(g.cell_coordinate(axis_, x)) - centre) % na + na) % na;  // [0, na)
+    if (2 * o > na) o -= na;
+    range[0] = std::min(range[0], double(centre + o));
+    range[1] = std::max(range[1], double(centre + o));
   };
   for (std::size_t i = 0; i < own.n; ++i) add(own.position[i * D + axis_]);
   for (const double x : reach) add(x);
@@ -380,8 +399,7 @@ void Domain::halo_ranges(const ParticleView& own, const std::vector<double>& sta
   }
   const long long range[2] = {ranges[2 * me], ranges[2 * me + 1]};
   const std::size_t n = own.n;
-  std::vector<long long> cell(n);
-  for (std::size_t i = 0; i < n; ++i) cell[i] = static_cast<long long>(g.cell_coordinate(axis_, own.position[i * D + axis_]));
+  auto cell = [&](std::size_t i) { return static_cast<long long>(g.cell_coordinate(axis_, own.position[i * D + axis_])); };
   // Rank q needs a copy of every particle in a cell next to, or in, a cell holding one of its
   // own: along the axis, cells [first − 1, last + 1] (modulo the count on a periodic axis).
   auto in_band = [&](long long cell_a, long long first, long long last) {
@@ -401,8 +419,21 @@ void Domain::halo_ranges(const ParticleView& own, const std::vector<double>& sta
       meets = lb >= na || lm >= na || mod(range[0] - first) < lb || mod(first - range[0]) < lm;
     }
     if (!meets) continue;
-    for (std::size_t i = 0; i < n; ++i)
-      if (in_band(cell[i], first, last)) pack(own, i, D, false, send[q]);
+    if (periodic) {
+      for (std::size_t i = 0; i < n; ++i)
+        if (in_band(cell(i), first, last)) pack(own, i, D, false, send[q]);
+      continue;
+    }
+    // Along an open axis the band is an interval of coordinates: a comparison with it widened
+    // by a cell on each side passes every particle of the band (and a few more, which the cell
+    // test then drops), so the division of the cell test is made for those only.
+    const double lo = g.cell_lower(axis_), size = g.cell_size(axis_);
+    const double xa = first <= 0 ? -std::numeric_limits<double>::infinity() : lo + double(first - 1) * size;
+    const double xb = last + 2 >= na ? std::numeric_limits<double>::infinity() : lo + double(last + 2) * size;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double x = own.position[i * D + axis_];
+      if (x >= xa && x <= xb && in_band(cell(i), first, last)) pack(own, i, D, false, send[q]);
+    }
   }
 }
 
@@ -452,15 +483,13 @@ int Domain::exchange(const ParticleView& own, const double* fixed, std::size_t n
   std::vector<double> mine(stride, std::numeric_limits<double>::infinity()), all(stride * static_cast<std::size_t>(P));
   failure_record(flag, failure, order, mine.data());
   double* box = mine.data() + 3;
-  for (std::size_t i = 0; i < own.n; ++i)
-    for (int d = 0; d < D; ++d) {
-      box[d] = std::min(box[d], own.position[i * D + d]);
-      box[D + d] = std::min(box[D + d], -own.position[i * D + d]);
-    }
+  if (D == 1) bounding_box<1>(own.position, own.n, box);
+  if (D == 2) bounding_box<2>(own.position, own.n, box);
+  if (D == 3) bounding_box<3>(own.position, own.n, box);
   box[2 * D] = double(own.n);  // exact below 2^53
-  if (D == 1) local_range<1>(own, reach, box + 2 * D + 1);
-  if (D == 2) local_range<2>(own, reach, box + 2 * D + 1);
-  if (D == 3) local_range<3>(own, reach, box + 2 * D + 1);
+  if (D == 1) local_range<1>(own, reach, box, box + 2 * D + 1);
+  if (D == 2) local_range<2>(own, reach, box, box + 2 * D + 1);
+  if (D == 3) local_range<3>(own, reach, box, box + 2 * D + 1);
   MPI_Allgather(mine.data(), static_cast<int>(stride), MPI_DOUBLE, all.data(), static_cast<int>(stride), MPI_DOUBLE,
                 comm_.mpi_comm());
   if (const int agreed_flag = agreed(all, stride, failure); agreed_flag != 0) {

@@ -148,7 +148,7 @@ class Domain {
   template <int D>
   CellList<D>& grid();
   template <int D>
-  void local_range(const ParticleView& own, std::span<const double> reach, double range[2]);
+  void local_range(const ParticleView& own, std::span<const double> reach, const double* box, double range[2]);
   template <int D>
   void halo_ranges(const ParticleView& own, const std::vector<double>& starts, std::size_t stride,
                    std::vector<std::vector<double>>& send);

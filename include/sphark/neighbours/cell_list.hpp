@@ -102,6 +102,9 @@ class CellList {
     return static_cast<std::size_t>(std::clamp(f, 0.0, double(cells_[d] - 1)));
   }
   bool periodic(int d) const { return periodic_[d]; }
+  // The lower edge of cell 0 and the cell size along axis d of the current grid.
+  double cell_lower(int d) const { return lo_[d]; }
+  double cell_size(int d) const { return size_[d]; }
 
   // Positions: n points, particle-major with stride D. The per-particle passes run on
   // `threads` threads (the result does not depend on it: the counting sort is stable and its

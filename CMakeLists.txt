@@ -106,7 +106,12 @@ file(GLOB SPHARK_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/cli/*.c
 add_executable(sphark_cli ${SPHARK_CLI_SOURCES})
 set_target_properties(sphark_cli PROPERTIES OUTPUT_NAME sphark)
 target_compile_options(sphark_cli PRIVATE ${SPHARK_WARNINGS})
-target_compile_definitions(sphark_cli PRIVATE SPHARK_VERSION="${PROJECT_VERSION}")
+include(GNUInstallDirs)
+# Where the command finds the cases its benches default to (src/cli/options.cpp default_case):
+# the installed copy relative to the executable, else this source tree's.
+target_compile_definitions(sphark_cli PRIVATE SPHARK_VERSION="${PROJECT_VERSION}"
+                           SPHARK_INSTALLED_CASES="${CMAKE_INSTALL_DATADIR}/sphark/cases"
+                           SPHARK_SOURCE_CASES="${PROJECT_SOURCE_DIR}/cases")
 target_link_libraries(sphark_cli PRIVATE sphark sphark_bench CLI11::CLI11)
 
 # ---- tests ----------------------------------------------------------------------

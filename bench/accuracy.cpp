@@ -183,9 +183,11 @@ std::vector<AccuracyResult> run_accuracy(const AccuracyOptions& o) {
       const CaseRun check = run_case(scene_of(o.reference_check), o.threads);
       if (!check.failed) ref_error = difference(ref, check, o.window_min, o.window_max).density;
     }
-    if (o.progress)
-      *o.progress << " " << std::setprecision(3) << ref.wall_seconds << " s, " << ref.counters.steps
-                  << " steps; its own time-stepping error ~" << ref_error << "\n";
+    if (o.progress) {
+      *o.progress << " " << std::setprecision(3) << ref.wall_seconds << " s, " << ref.counters.steps << " steps; ";
+      if (o.check_reference) *o.progress << "its own time-stepping error ~" << ref_error << "\n";
+      else *o.progress << "its own time-stepping error not estimated (--no-reference-check)\n";
+    }
     for (const auto& s : settings) {
       const Scene scene = scene_of(s);
       AccuracyResult r;

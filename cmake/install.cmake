@@ -24,6 +24,9 @@ install(TARGETS sphark EXPORT spharkTargets
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS sphark_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+# The cases (the benches' defaults, and examples): PREFIX/share/sphark/cases.
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/cases/ DESTINATION ${CMAKE_INSTALL_DATADIR}/sphark/cases
+        FILES_MATCHING PATTERN "*.toml")
 if(SPHARK_HAVE_MPI)
   install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/sphark DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
           FILES_MATCHING PATTERN "*.hpp" PATTERN "*.h")

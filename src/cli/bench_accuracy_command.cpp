@@ -11,7 +11,7 @@ namespace sphark::cli {
 
 Command add_bench_accuracy(CLI::App& bench) {
   struct Options {
-    std::string case_file = "cases/shock_tube_1d.toml";
+    std::string case_file;  // empty: default_case("shock_tube_1d.toml")
     std::vector<std::size_t> counts;
     std::vector<std::string> settings;
     std::string reference;
@@ -26,7 +26,7 @@ Command add_bench_accuracy(CLI::App& bench) {
       "Work-precision run: integrator settings x particle counts on a shock tube; wall time, steps, Rhs evaluations, "
       "L1 errors against the exact Riemann solution and the time-stepping error against a small-step reference.");
   auto* case_file =
-      cmd->add_option("case", o->case_file, "Shock-tube case file (default cases/shock_tube_1d.toml)")->check(CLI::ExistingFile);
+      cmd->add_option("case", o->case_file, "Shock-tube case file (default cases/shock_tube_1d.toml: ./cases, else the installed ones)")->check(CLI::ExistingFile);
   cmd->add_option("--counts", o->counts, "Particle counts (default 200 1000 5000; with --strip the case's count)")
       ->check(whole_number(1, max_particle_count));
   cmd->add_option("--settings", o->settings,
@@ -47,7 +47,10 @@ Command add_bench_accuracy(CLI::App& bench) {
     if (const int status = o->files.check()) return status;
     try {
       ::sphark::bench::AccuracyOptions a;
-      a.case_file = o->strip ? "cases/shock_tube_2d.toml" : o->case_file;
+      a.case_file = o->strip ? default_case("shock_tube_2d.toml")
+                    : o->case_file.empty() ? default_case("shock_tube_1d.toml")
+                                           : o->case_file;
+      if (o->strip || o->case_file.empty()) std::cerr << "sphark bench accuracy: the case " << a.case_file << "\n";
       if (!o->counts.empty()) a.counts = o->counts;
       else if (o->strip) a.counts = {30000};
       for (const auto& s : o->settings) a.settings.push_back(::sphark::bench::parse_setting(s));

@@ -19,7 +19,9 @@ Command add_bench_stability(CLI::App& bench) {
       "shocks (p ratio 1e2, 1e4, 1e6), (c) 2D Sedov-Taylor blast radius, (d) 2D Noh post-shock density, (e) a long "
       "periodic sound-wave run with its energy drift.");
   cmd->add_option("--parts", o->parts, "Parts to run (default all)")->check(one_of(o->parts));
-  cmd->add_option("--cases", o->cases_dir, "Directory of the case files (default cases)")->check(non_empty("directory"));
+  auto* cases = cmd->add_option("--cases", o->cases_dir,
+                                "Directory of the case files (default: ./cases, else the installed ones)")
+                    ->check(non_empty("directory"));
   cmd->add_option("--count", o->count, "Shock-tube particles for courant and strong (default 1000)")
       ->check(whole_number(1, max_particle_count));
   // The sweep's default goes to 2, past every method's limit; 10 is far beyond any of them.
@@ -36,8 +38,16 @@ Command add_bench_stability(CLI::App& bench) {
   cmd->add_option("--sedov-set", o->sedov_overrides, "Overrides of cases/sedov_2d.toml, e.g. particles.count=40000");
   cmd->add_option("--noh-set", o->noh_overrides, "Overrides of cases/noh_2d.toml, e.g. particles.count=10000");
   add_output_files(*cmd, *files);
-  return [cmd, o, files]() -> int {
+  return [cmd, o, files, cases]() -> int {
     if (!*cmd) return -1;
+    if (cases->count() == 0) {  // the directory of the default cases (default_case)
+      try {
+        o->cases_dir = std::filesystem::path(default_case("shock_tube_1d.toml")).parent_path().string();
+      } catch (const std::exception& e) {
+        std::cerr << "sphark bench stability: " << e.what() << " (--cases DIR)\n";
+        return ::sphark::exit_bad_input;
+      }
+    }
     if (!std::filesystem::is_directory(o->cases_dir)) {
       std::cerr << "sphark bench stability: --cases " << o->cases_dir << ": not a directory\n";
       return ::sphark::exit_bad_input;

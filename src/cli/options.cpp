@@ -141,6 +141,22 @@ std::string failure_message(const CLI::App* app, const CLI::Error& e) {
   return name + ": " + what + " (" + name + " --help)\n";
 }
 
+std::string default_case(const std::string& name) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> places{fs::path("cases")};
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);  // PREFIX/bin/sphark
+  if (!ec) places.push_back(exe.parent_path().parent_path() / SPHARK_INSTALLED_CASES);
+  places.push_back(fs::path(SPHARK_SOURCE_CASES));
+  std::string looked;
+  for (const fs::path& dir : places) {
+    const fs::path p = dir / name;
+    if (fs::is_regular_file(p, ec)) return p.string();
+    looked += (looked.empty() ? "" : ", ") + dir.string();
+  }
+  throw std::runtime_error("the default case " + name + " is in none of " + looked + "; give a case file");
+}
+
 std::optional<std::string> output_file_problem(const std::string& path, bool force) {
   namespace fs = std::filesystem;
   std::error_code ec;

@@ -41,6 +41,12 @@ CLI::Validator non_empty(const std::string& what);
 // and for a missing or unknown subcommand the list of the valid ones.
 std::string failure_message(const CLI::App* app, const CLI::Error& e);
 
+// The path of cases/NAME, a case a bench defaults to: in the working directory's cases/, else
+// the installed copy (PREFIX/share/sphark/cases beside the executable's PREFIX/bin), else the
+// source tree's the command was built from. std::runtime_error naming the places looked in if
+// none has it.
+std::string default_case(const std::string& name);
+
 // An output file of a bench (--csv, --json), checked before the bench runs as `run` checks its
 // output: not a directory, not an existing file unless force, and creatable (probed by creating
 // and removing it). The problem, or nothing.

@@ -5,7 +5,7 @@
 # and checks that they reproduce `sphark run` (the installed command) snapshot by snapshot.
 # Built with MPI, also the MPI consumer (tests/consumer_mpi: sphark_mpi.h) on 2 ranks, with
 # its own RK2 on MPIPlusX vectors (bitwise the C consumer's) and with sphark_advance (bitwise
-# the command's).
+# the command's). And the installed benches find their default cases (PREFIX/share/sphark/cases).
 #   install_test.sh BUILD_DIR SOURCE_DIR [PYTHON]
 set -euo pipefail
 build="$1" src="$2" py="${3:-/usr/bin/python3}"
@@ -44,6 +44,12 @@ sets=(particles.count=200 integrator.method=rk2)
 "$work/build-consumer_c/consumer_c" "$case" "$work/c.h5" "${sets[@]}"
 
 "$py" "$src/tests/install/compare_outputs.py" "$work/cli.h5" "$work/cpp.h5" "$work/c.h5"
+# The benches' default cases are installed, and the installed command finds them from anywhere.
+[ -e "$prefix/share/sphark/cases/shock_tube_2d.toml" ] || { echo "FAIL: share/sphark/cases not installed"; exit 1; }
+bench="$(cd "$work" && "$prefix/bin/sphark" bench accuracy --counts 50 --settings method=rk2 --end-time 0.005 \
+         --no-reference-check 2>&1)" || { echo "$bench"; exit 1; }
+grep -q "the case $prefix/share/sphark/cases/shock_tube_1d.toml" <<< "$bench" ||
+  { echo "FAIL: the installed bench did not take the installed default case: $bench"; exit 1; }
 if [ $mpi = 1 ]; then
   # As root (CI) Open MPI needs the two variables; --oversubscribe for a 1-core machine, where
   # a waiting rank must yield its core (cli_mpi_tests.py).

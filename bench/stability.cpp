@@ -113,9 +113,11 @@ void report(std::ostream* log, const StabilityResult& r) {
   if (!r.completed) *log << "STOPPED: " << r.error;
   else *log << "completed, " << r.steps << " steps, " << fmt(r.wall_seconds, 3) << " s";
   if (std::isfinite(r.l1_density)) *log << ", L1(rho) " << fmt(r.l1_density, 4);
-  if (std::isfinite(r.measured))
-    *log << ", measured " << fmt(r.measured, 5) << " vs " << fmt(r.expected, 5) << " (" << fmt(100 * r.relative_error, 3)
-         << "%)";
+  if (std::isfinite(r.measured)) {
+    *log << ", measured " << fmt(r.measured, 5);  // against an expected value where there is one
+    if (std::isfinite(r.expected))
+      *log << " vs " << fmt(r.expected, 5) << " (" << fmt(100 * r.relative_error, 3) << "%)";
+  }
   *log << (r.pass ? "  PASS" : "  FAIL") << (r.note.empty() ? "" : "  (" + r.note + ")") << "\n";
 }
 

@@ -65,7 +65,8 @@ def main():
     markers = "os^vD<>ph*x+"
     os.makedirs(os.path.dirname(a.output) or ".", exist_ok=True)
     for xkey, xlabel, suffix in (("wall_s", "wall time [s]", "wall"), ("rhs_evaluations", "Rhs evaluations", "rhs")):
-        fig, axes = plt.subplots(2, len(counts), figsize=(5.2 * len(counts), 8.5), squeeze=False)
+        # At least 9 inches wide: the legend's three columns.
+        fig, axes = plt.subplots(2, len(counts), figsize=(max(5.2 * len(counts), 9.0), 8.5), squeeze=False)
         for col, n in enumerate(counts):
             for row, (ykey, ylabel) in enumerate(
                 (("dt_error_density", "time-stepping error, mean |rho - rho_ref|"),
@@ -89,7 +90,9 @@ def main():
             for h, l in zip(*ax.get_legend_handles_labels()):
                 handles.setdefault(l, h)
         fig.legend(list(handles.values()), list(handles.keys()), loc="lower center", ncol=3, fontsize=8)
-        fig.suptitle("sphark: work-precision, paper's shock tube (t = 0.3, |x| < 0.5)")
+        cases = sorted({r.get("case", "shock_tube_1d") for r in rows})
+        names = {"shock_tube_1d": "paper's shock tube", "shock_tube_2d": "the 2D strip (shock_tube_2d)"}
+        fig.suptitle("sphark: work-precision, %s (t = 0.3, |x| < 0.5)" % ", ".join(names.get(c, c) for c in cases))
         fig.tight_layout(rect=(0, 0.12, 1, 1))
         out = f"{a.output}_{suffix}.png"
         fig.savefig(out, dpi=110)

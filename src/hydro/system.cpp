@@ -615,31 +615,31 @@ std::optional<std::vector<double>> SphSystem::update_particle_set(double, std::s
   std::int64_t& next_id = domain_ ? local_id : next_id_;
   std::vector<double> events;  // (key, outputs, ids, index) per event, as doubles (exact below 2^53)
   std::vector<boundary::ParticleRecord> next;
-  auto act_on_all = [&] {
-  next.reserve(layout_.n + 16);
-  for (std::size_t i = 0; i < layout_.n; ++i) {
-    boundary::ParticleRecord p;
-    for (int d = 0; d < D; ++d) {
-      p.x[d] = v.x(i, d);
-      p.u[d] = v.u(i, d);
+  auto act_on_all = [&] {  // next (and the events) from every particle of this rank
+    next.reserve(layout_.n + 16);
+    for (std::size_t i = 0; i < layout_.n; ++i) {
+      boundary::ParticleRecord p;
+      for (int d = 0; d < D; ++d) {
+        p.x[d] = v.x(i, d);
+        p.u[d] = v.u(i, d);
+      }
+      p.rho = v.rho(i);
+      p.e = v.e(i);
+      p.m = particles_.mass[i];
+      p.id = particles_.id[i];
+      p.kind = kinds_[i];
+      p.owner = owners_[i];
+      const std::size_t first = next.size();
+      const std::int64_t ids = next_id;
+      if (!act || !acts(i)) {
+        next.push_back(p);
+        continue;
+      }
+      if (p.owner >= 0) boundaries_[static_cast<std::size_t>(p.owner)]->act_on_own(p, next, next_id);
+      else gas_action(p.x.data())->act_on_gas(p, next, next_id);
+      if (domain_)
+        events.insert(events.end(), {double(keys_[i]), double(next.size() - first), double(next_id - ids), double(i)});
     }
-    p.rho = v.rho(i);
-    p.e = v.e(i);
-    p.m = particles_.mass[i];
-    p.id = particles_.id[i];
-    p.kind = kinds_[i];
-    p.owner = owners_[i];
-    const std::size_t first = next.size();
-    const std::int64_t ids = next_id;
-    if (!act || !acts(i)) {
-      next.push_back(p);
-      continue;
-    }
-    if (p.owner >= 0) boundaries_[static_cast<std::size_t>(p.owner)]->act_on_own(p, next, next_id);
-    else gas_action(p.x.data())->act_on_gas(p, next, next_id);
-    if (domain_)
-      events.insert(events.end(), {double(keys_[i]), double(next.size() - first), double(next_id - ids), double(i)});
-  }
   };
   if (act) act_on_all();
   std::vector<std::int64_t> keys;

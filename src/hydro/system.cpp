@@ -456,6 +456,9 @@ namespace {
 std::int32_t tag_of(ParticleKind kind, int owner) { return static_cast<std::int32_t>(kind) | (owner + 1) << 8; }
 ParticleKind kind_of(std::int32_t tag) { return static_cast<ParticleKind>(tag & 0xff); }
 int owner_of(std::int32_t tag) { return (tag >> 8) - 1; }
+// The first provisional id of a decomposed update_particle_set (renumber replaces them; real ids
+// never come near 2^62).
+constexpr std::int64_t provisional_id = std::int64_t{1} << 62;
 }  // namespace
 
 // The decomposition's tags of this rank's particles (kinds_ and owners_), for local_particles.
@@ -608,10 +611,9 @@ std::optional<std::vector<double>> SphSystem::update_particle_set(double, std::s
 
   // On several ranks a new particle's id is not known here: it is the serial run's, which
   // numbers the new ones in state order over every rank. They are given provisional ids from
-  // `provisional` on, and each particle an action took (an event) is recorded — its key, how
+  // `provisional_id` on, and each particle an action took (an event) is recorded — its key, how
   // many particles replace it, how many ids they took — for the renumbering below.
-  constexpr std::int64_t provisional = std::int64_t{1} << 62;
-  std::int64_t local_id = provisional;
+  std::int64_t local_id = provisional_id;
   std::int64_t& next_id = domain_ ? local_id : next_id_;
   std::vector<double> events;  // (key, outputs, ids, index) per event, as doubles (exact below 2^53)
   std::vector<boundary::ParticleRecord> next;
@@ -681,7 +683,6 @@ std::optional<std::vector<double>> SphSystem::update_particle_set(double, std::s
 void SphSystem::renumber(const std::vector<double>& all, const std::vector<double>& events,
                          std::vector<boundary::ParticleRecord>& next, std::vector<std::int64_t>& keys) {
   constexpr std::size_t stride = 4;
-  constexpr std::int64_t provisional = std::int64_t{1} << 62;
   const std::size_t m = all.size() / stride;
   std::vector<std::size_t> order(m);
   std::iota(order.begin(), order.end(), std::size_t{0});
@@ -709,7 +710,8 @@ void SphSystem::renumber(const std::vector<double>& all, const std::vector<doubl
     const auto c = static_cast<std::size_t>(events[ev * stride + 1]);
     for (std::size_t j = 0; j < c; ++j, ++i) {
       keys[i] = k + static_cast<std::int64_t>(j);
-      if (next[i].id >= provisional) next[i].id = next_id_ + ids_before[r] + (next[i].id - provisional - provisional_seen);
+      if (next[i].id >= provisional_id)
+        next[i].id = next_id_ + ids_before[r] + (next[i].id - provisional_id - provisional_seen);
     }
     provisional_seen += static_cast<std::int64_t>(events[ev * stride + 2]);
     ++ev;

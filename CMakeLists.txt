@@ -14,7 +14,8 @@ option(SPHARK_MPI "Build with MPI (Open MPI): the state becomes an MPI vector (i
 
 # Dependencies: Debian packages only (README "Dependencies").
 #   libsundials-dev libeigen3-dev libboost-test-dev libhdf5-dev libtomlplusplus-dev libcli11-dev
-#   libmuparser-dev libopenmpi-dev openmpi-bin (MPI: optional, -DSPHARK_MPI=OFF builds without it)
+#   libmuparser-dev libopenmpi-dev openmpi-bin libhdf5-openmpi-dev (MPI: optional, -DSPHARK_MPI=OFF
+#   builds without it)
 # MPI (issue 13): the state is SUNDIALS' MPIPlusX vector over sphark's node-local vector, so MPI
 # and SUNDIALS' nvecmpiplusx come together. Without MPI the library and the command still build
 # and run in one process; the one macro SPHARK_HAVE_MPI (a public definition) guards the MPI code.
@@ -34,7 +35,29 @@ endif()
 message(STATUS "sphark: MPI ${SPHARK_HAVE_MPI}")
 find_package(SUNDIALS 6.4 REQUIRED COMPONENTS ${SPHARK_SUNDIALS_COMPONENTS})
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+# With MPI, HDF5's parallel build (Debian: libhdf5-openmpi-dev, beside the serial libhdf5-dev):
+# the ranks of a run write the one output file collectively (src/io/hdf5_output.cpp). It writes
+# a one-process run's file as the serial library does, with the same format and tools.
+if(SPHARK_HAVE_MPI)
+  set(HDF5_PREFER_PARALLEL TRUE)
+endif()
 find_package(HDF5 REQUIRED COMPONENTS C)
+if(SPHARK_HAVE_MPI AND NOT HDF5_IS_PARALLEL AND HDF5_C_COMPILER_EXECUTABLE MATCHES "h5cc$")
+  # A build directory configured before sphark wanted the parallel build caches the serial one.
+  get_cmake_property(_sphark_cached CACHE_VARIABLES)
+  foreach(_v IN LISTS _sphark_cached)
+    if(_v MATCHES "^HDF5_")
+      unset(${_v} CACHE)
+    endif()
+  endforeach()
+  unset(HDF5_IS_PARALLEL)
+  find_package(HDF5 REQUIRED COMPONENTS C)
+endif()
+if(SPHARK_HAVE_MPI AND NOT HDF5_IS_PARALLEL)
+  message(FATAL_ERROR "sphark: built with MPI, the output needs HDF5's parallel build, found ${HDF5_C_LIBRARIES}. "
+                      "Install it (Debian: apt-get install libhdf5-openmpi-dev) and configure again in a new "
+                      "build directory, or pass -DSPHARK_MPI=OFF.")
+endif()
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(OpenMP REQUIRED COMPONENTS CXX)

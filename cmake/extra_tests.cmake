@@ -88,7 +88,7 @@ endif()
 # on one rank stops all; what is not decomposed is refused cleanly. Label "mpi"; only when built
 # with MPI. Each test starts its own mpirun (as root, oversubscribed).
 if(SPHARK_HAVE_MPI)
-  set(_cli_mpi_tests refused_np2 failure_np3 decomposed_shock_tube_2d_adaptive restart_across_rank_counts
+  set(_cli_mpi_tests refused_np2 output_np3 failure_np3 decomposed_shock_tube_2d_adaptive restart_across_rank_counts
       rank_killed)
   foreach(m rk2 arkode_fixed arkode_adaptive cvode)
     list(APPEND _cli_mpi_tests bitwise_shock_tube_2d_${m} bitwise_channel_subsonic_2d_${m})

@@ -231,8 +231,8 @@ int sphark_open_output(sphark_system* s, const char* path, int overwrite) {
                                                              : s->scene.name + ".h5";
     s->output.reset();
     s->output_open = false;
-    sphark::parallel::on_every_rank(s->comm, [&] {  // the one file, rank 0's
-      if (s->comm.is_root()) s->output.emplace(file, s->scene.dimension, s->scene.gamma, s->scene.case_text, overwrite != 0);
+    sphark::parallel::on_every_rank(s->comm, [&] {  // the one file, every rank's rows (parallel HDF5)
+      s->output.emplace(file, s->scene.dimension, s->scene.gamma, s->scene.case_text, overwrite != 0, s->comm);
     });
     s->output_open = true;
     return int{SPHARK_OK};
@@ -244,14 +244,8 @@ int sphark_write_snapshot(sphark_system* s, long step) {
   if (!s->output_open)  // the same on every rank (open_output agreed on it)
     return fail(SPHARK_ERR_ARGUMENT, "sphark_write_snapshot: no output open (sphark_open_output)");
   return guarded([&] {
-    const sphark::SphSystem& sys = s->sim->system();
-    if (!sys.distributed()) {
-      sphark::write_state_snapshot(*s->output, sys, s->sim->state(), s->sim->time(), step);
-      return int{SPHARK_OK};
-    }
-    const auto gathered = sys.gather(s->sim->state());  // every rank's particles on rank 0
-    sphark::parallel::on_every_rank(s->comm, [&] {
-      if (s->output) sphark::write_state_snapshot(*s->output, sys, gathered.second, s->sim->time(), step, &gathered.first);
+    sphark::parallel::on_every_rank(s->comm, [&] {  // collective when decomposed
+      sphark::write_state_snapshot(*s->output, s->sim->system(), s->sim->state(), s->sim->time(), step);
     });
     return int{SPHARK_OK};
   });

@@ -66,7 +66,7 @@ std::string format_duration(double s) {
 // diagnostics row and the wall check after every step, the verbose line and the progress line.
 class RunObservers final : public Observer {
  public:
-  // out: null on the ranks other than 0 of a decomposed run (rank 0 writes the file).
+  // out: the one file, every rank's writer in a decomposed run (each writes its rows).
   RunObservers(io::SnapshotWriter* out, const RunOptions& opt, RunSummary& summary, std::ostream* log,
                Clock::time_point wall0)
       : out_(out), opt_(opt), summary_(summary), log_(log), wall0_(wall0), last_progress_(Clock::now()) {}
@@ -75,17 +75,14 @@ class RunObservers final : public Observer {
     if (sim.scene().output.initial_snapshot) snapshot(sim);
   }
 
-  // The state as one snapshot; a decomposed run's gathered on rank 0 in key order (the serial
-  // run's particle order) and written there. Collective.
+  // The state as one snapshot; a decomposed run's written by every rank, each its rows in the
+  // serial run's particle order. Collective.
   void snapshot(const Simulation& sim) {
-    if (!sim.system().distributed()) {
-      write_state_snapshot(*out_, sim.system(), sim.state(), sim.time(), sim.step());
-      return;
-    }
-    const auto gathered = sim.system().gather(sim.state());
-    parallel::on_every_rank(sim.communicator(), [&] {
-      if (out_) write_state_snapshot(*out_, sim.system(), gathered.second, sim.time(), sim.step(), &gathered.first);
-    });
+    const auto t0 = Clock::now();
+    parallel::on_every_rank(sim.communicator(),
+                            [&] { write_state_snapshot(*out_, sim.system(), sim.state(), sim.time(), sim.step()); });
+    ++summary_.snapshots;
+    summary_.output_seconds += std::chrono::duration<double>(Clock::now() - t0).count();
   }
 
   void after_step(const Simulation& sim) override {
@@ -97,11 +94,8 @@ class RunObservers final : public Observer {
       summary_.beyond_walls_particle_steps += static_cast<long>(beyond);
     }
     const Totals tot = sim.totals();
-    parallel::on_every_rank(sim.communicator(), [&] {
-      if (out_)
-        out_->append_diagnostics({sim.time(), sim.integrator().last_step(), sim.step(), sim.rhs_evaluations(),
-                                  tot.mass, tot.momentum, tot.energy});
-    });
+    out_->append_diagnostics({sim.time(), sim.integrator().last_step(), sim.step(), sim.rhs_evaluations(), tot.mass,
+                              tot.momentum, tot.energy});
     if (log_ && opt_.verbosity == Verbosity::verbose)
       *log_ << "step " << sim.step() << " t = " << sim.time() << " dt = " << sim.integrator().last_step() << "\n";
     if (log_ && opt_.progress && Clock::now() - last_progress_ > std::chrono::milliseconds(500)) {
@@ -159,31 +153,35 @@ std::string physics_difference(const Scene& a, const InitialConditions& x, const
 // Writes the state y at time t as one snapshot; periodic coordinates are wrapped into the domain.
 // A system with boundaries, or with an axis the search wraps across, adds the group `boundary`
 // (docs/output.md): the rest of its state, so that a restart continues it bitwise.
-void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::span<const double> y, double t, long step,
-                          const ParticleSet* gathered) {
-  const ConstStateView v(y.data(), gathered ? StateLayout{sys.layout().dimension, gathered->constants.mass.size(),
-                                                          sys.total_wall_count()}
-                                            : sys.layout());
-  const ParticleConstants& constants = gathered ? gathered->constants : sys.particles();
+// Decomposed: every rank writes the rows of its key block (SphSystem::output_block) into the
+// one file, collectively (the writer is every rank's, on the system's communicator).
+void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::span<const double> y, double t,
+                          long step) {
+  const parallel::Domain* domain = sys.domain();
+  const SphSystem::OutputBlock block = domain ? sys.output_block(y) : SphSystem::OutputBlock{};
+  const ConstStateView v(domain ? block.state.data() : y.data(),
+                         domain ? StateLayout{sys.layout().dimension, block.set.constants.mass.size(), block.walls}
+                                : sys.layout());
+  const ParticleConstants& constants = domain ? block.set.constants : sys.particles();
   const auto& p = sys.parameters();
   const int D = v.dimension();
   const bool with_boundary = sys.has_boundaries() || std::find(p.wraps.begin(), p.wraps.begin() + D, true) !=
                                                          p.wraps.begin() + D;
   io::BoundarySnapshot bs;
-  ParticleSet own_set;  // the particle set: the gathered one, or this system's
-  if (with_boundary && !gathered) own_set = sys.particle_set();
-  const ParticleSet& set = gathered ? *gathered : own_set;
+  ParticleSet own_set;  // the particle set: the block's, or this system's
+  if (with_boundary && !domain) own_set = sys.particle_set();
+  const ParticleSet& set = domain ? block.set : own_set;
   // Gas particles only (boundary particles are machinery, not part of the solution).
   std::vector<std::size_t> gas;
   gas.reserve(v.count());
   for (std::size_t i = 0; i < v.count(); ++i) {
-    if (gathered ? gathered->kinds.empty() || gathered->kinds[i] == ParticleKind::gas : sys.is_gas(i)) {
+    if (domain ? set.kinds.empty() || set.kinds[i] == ParticleKind::gas : sys.is_gas(i)) {
       gas.push_back(i);
       continue;
     }
-    // An inflow or buffer particle: as it is in the state, and where.
+    // An inflow or buffer particle: as it is in the state, and where (its key).
     const auto& s = set.sides[static_cast<std::size_t>(set.owners[i])];
-    bs.index.push_back(static_cast<std::int64_t>(i));
+    bs.index.push_back(static_cast<std::int64_t>(block.first_key + i));
     for (int d = 0; d < D; ++d) {
       bs.position.push_back(v.x(i, d));
       bs.velocity.push_back(v.u(i, d));
@@ -194,6 +192,13 @@ void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::sp
     bs.id.push_back(set.constants.id[i]);
     bs.kind.push_back(static_cast<std::int32_t>(set.kinds[i]));
     bs.owner.push_back(2 * s.axis + s.side);
+  }
+  // This rank's first row of the gas datasets: the gas of the blocks before its own.
+  std::size_t first_row = 0;
+  if (domain) {
+    const double mine = static_cast<double>(gas.size());
+    const std::vector<double> counts = domain->all_gather(std::span<const double>(&mine, 1));
+    for (int q = 0; q < domain->communicator().rank(); ++q) first_row += static_cast<std::size_t>(counts[q]);
   }
   const std::size_t n = gas.size();
   std::vector<double> pos(D * n), vel(D * n), rho(n), ene(n), pressure(n), mass(n);
@@ -219,7 +224,7 @@ void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::sp
     // The wrapped position is the same point, not the same bits: the pair sums of a restart
     // from it would round differently. The state's own is kept for those that moved.
     if (with_boundary && wrapped) {
-      bs.unwrapped_index.push_back(static_cast<std::int64_t>(k));
+      bs.unwrapped_index.push_back(static_cast<std::int64_t>(first_row + k));
       for (int d = 0; d < D; ++d) bs.unwrapped_position.push_back(v.x(i, d));
     }
     rho[k] = v.rho(i);
@@ -243,16 +248,29 @@ void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::sp
   s.smoothing_length = hs;
   s.alpha = alphas;
   if (with_boundary) {
-    const Halo& halo = sys.halo();
-    for (std::size_t k = 0; k < halo.size(); ++k)
+    const Halo& halo = sys.halo();  // every wall on every rank; written with their ρ and E (rank 0's)
+    for (std::size_t k = 0; k < halo.size() && v.wall_count() > 0; ++k)
       if (halo.kind[k] == ParticleKind::morris) bs.wall_id.push_back(halo.id[k]);
     bs.wall_density.assign(v.wall_densities().begin(), v.wall_densities().end());
     bs.wall_internal_energy.assign(v.wall_energies().begin(), v.wall_energies().end());
-    // Without boundaries no particle is ever created: the next id follows the gas's.
-    bs.next_id = sys.has_boundaries() ? set.next_id : (id.empty() ? 0 : *std::max_element(id.begin(), id.end()) + 1);
+    // Without boundaries no particle is ever created: the next id follows the gas's (every rank's).
+    const double next_gas_id = id.empty() ? 0.0 : static_cast<double>(*std::max_element(id.begin(), id.end()) + 1);
+    bs.next_id = sys.has_boundaries() ? set.next_id
+                 : domain             ? static_cast<std::int64_t>(domain->communicator().max(next_gas_id))
+                                      : static_cast<std::int64_t>(next_gas_id);
     for (const auto& side : set.sides)
       bs.sides.push_back({side_name(side.axis, side.side), std::string(boundary_info(side.kind).name), side.axis,
                           side.side, side.saved});
+    if (domain) {  // attributes: rank 0's values on every rank (a collective write takes one value)
+      std::vector<double> shared{static_cast<double>(bs.next_id)};
+      for (const auto& side : bs.sides)
+        for (const auto& [name, value] : side.values) shared.push_back(value);
+      domain->communicator().broadcast(shared);
+      bs.next_id = static_cast<std::int64_t>(shared[0]);
+      std::size_t r = 1;
+      for (auto& side : bs.sides)
+        for (auto& [name, value] : side.values) value = shared[r++];
+    }
     s.boundary = &bs;
   }
   out.write_snapshot(s);
@@ -529,11 +547,11 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
   // The output is opened (both paths checked, the lock taken, the temporary created) before
   // the restart is read and the particles are made, so a path that cannot be written fails
   // first; until the first snapshot an existing output is left as it is.
-  // On several ranks rank 0 writes the file; every rank stops if it cannot.
+  // On several ranks every rank writes its rows of the one file (parallel HDF5); every rank
+  // stops if it cannot be created.
   std::optional<io::SnapshotWriter> out;
-  parallel::on_every_rank(comm, [&] {
-    if (root) out.emplace(summary.output, scene.dimension, scene.gamma, scene.case_text, opt.overwrite);
-  });
+  parallel::on_every_rank(
+      comm, [&] { out.emplace(summary.output, scene.dimension, scene.gamma, scene.case_text, opt.overwrite, comm); });
   std::optional<StartPoint> start;
   std::size_t restart_index = 0;
   if (!opt.restart.empty()) {
@@ -570,7 +588,7 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
 
   summary.initial = sim.totals();
   summary.has_walls = has_walls(scene);
-  RunObservers observers(out ? &*out : nullptr, opt, summary, log, wall0);
+  RunObservers observers(&*out, opt, summary, log, wall0);
   sim.add_observer(observers);
   if (auto failure = sim.run()) {
     summary.failed = true;
@@ -617,8 +635,9 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
       *log << "sphark: time (pair loop built for " << hydro::pair_loop_isa() << "): Rhs " << t.total_seconds << " s (neighbour build and gather " << t.build_seconds
            << " s, pair loop " << t.pair_seconds << " s, scatter " << t.scatter_seconds << " s, the rest of it "
            << t.total_seconds - t.build_seconds - t.pair_seconds - t.scatter_seconds << " s), vector operations "
-           << v.seconds << " s (" << v.calls << " calls), the rest " << summary.wall_seconds - t.total_seconds - v.seconds
-           << " s (integrator, output, set-up)\n";
+           << v.seconds << " s (" << v.calls << " calls), output " << summary.output_seconds << " s ("
+           << summary.snapshots << " snapshots" << (many ? ", every rank writing its rows" : "") << "), the rest "
+           << summary.wall_seconds - t.total_seconds - v.seconds - summary.output_seconds << " s (integrator, set-up)\n";
       if (many) {
         const parallel::ExchangeStats& x = system.domain()->stats();
         const double per = x.evaluations > 0 ? 1.0 / double(x.evaluations) : 0.0;

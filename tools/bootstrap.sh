@@ -7,7 +7,7 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${SPHARK_BUILD_DIR:-$here/build}"
 
 packages=(cmake g++ make libsundials-dev libeigen3-dev libboost-test-dev libhdf5-dev
-          libtomlplusplus-dev libcli11-dev libmuparser-dev libopenmpi-dev openmpi-bin
+          libtomlplusplus-dev libcli11-dev libmuparser-dev libopenmpi-dev openmpi-bin libhdf5-openmpi-dev
           python3-h5py python3-matplotlib python3-numpy)
 missing=()
 for p in "${packages[@]}"; do

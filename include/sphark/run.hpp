@@ -51,6 +51,10 @@ struct RunSummary {
   double end_time = 0.0;       // reached (== scene end time unless failed)
   IntegratorCounters counters;
   double wall_seconds = 0.0;
+  // Snapshots written, and the time in them (on several ranks: the exchange into key blocks and
+  // the collective write; `sphark run -v`).
+  std::size_t snapshots = 0;
+  double output_seconds = 0.0;
   Totals initial, final;
   double start_time = 0.0;     // 0, or the restart time
   long start_step = 0;         // 0, or the step of the restart snapshot
@@ -70,11 +74,10 @@ RunSummary run(const Scene& scene, const RunOptions& options);
 
 // Writes the state y of `system` at time t as one snapshot of `out` (what run() writes;
 // periodic coordinates wrapped into the domain). For users driving their own integrator.
-// `gathered`: y is instead the state of every rank of a decomposed system (SphSystem::gather:
-// this particle set; the layout of its particles and every Morris wall) and `system` rank
-// 0's, which gives the physics.
+// A decomposed system: collective — every rank passes its own state and its writer of the one
+// file, opened on the system's communicator; each writes the rows of its key block.
 void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& system, std::span<const double> y, double t,
-                          long step, const ParticleSet* gathered = nullptr);
+                          long step);
 
 // Reads snapshot k (negative: from the end) of an earlier output as the start of a run of
 // `scene`, whose physics must be that of the case stored in the file (CaseError otherwise).

@@ -4,15 +4,17 @@
  *
  *   MPI_Init(&argc, &argv);       (or MPI_Init_thread, at least MPI_THREAD_FUNNELED)
  *   sphark_system* s = sphark_create_mpi("cases/shock_tube_2d.toml", NULL, 0, MPI_COMM_WORLD);
- *   sphark_open_output(s, "out.h5", 1);                         rank 0 writes the one file
+ *   sphark_open_output(s, "out.h5", 1);          every rank writes its rows of the one file
  *   for (k ...) { sphark_advance(s, sphark_output_time(s, k)); sphark_write_snapshot(s, sphark_step_count(s)); }
  *   sphark_destroy(s);
  *   MPI_Finalize();
  *
  * Every function of sphark.h on such a system is collective — every rank calls it, in the
  * same order — but the queries of one rank's values (sphark_dimension, sphark_particle_count,
- * sphark_state_size, sphark_time, sphark_get_state, ...) and sphark_destroy. A failure is
- * every rank's: the same status and message on each (none waits for another).
+ * sphark_state_size, sphark_time, sphark_get_state, ...) and sphark_destroy (collective too
+ * while an output is open: it closes the file, which every rank writes with parallel HDF5;
+ * sphark_close_output first makes it one rank's). A failure is every rank's: the same status
+ * and message on each (none waits for another).
  *
  * The state (sphark_get_state, sphark_set_state, sphark_state_size, sphark_particle_count) is
  * the rank's own particles in the layout of sphark.h; sphark_global_particle_count counts every

@@ -531,24 +531,29 @@ std::optional<std::vector<double>> SphSystem::migrate(std::span<const double> y)
   return adopt(*next, walls);
 }
 
-std::pair<ParticleSet, std::vector<double>> SphSystem::gather(std::span<const double> y) const {
-  if (!domain_) return {particle_set(), std::vector<double>(y.begin(), y.end())};
-  const parallel::LocalParticles all = domain_->gather(local_particles(y.data()));
-  std::vector<double> state = state_of(all, params_.dimension);
+SphSystem::OutputBlock SphSystem::output_block(std::span<const double> y) const {
+  if (!domain_) return {particle_set(), std::vector<double>(y.begin(), y.end()), 0, layout_.n_wall};
+  const parallel::LocalParticles block = domain_->key_block(local_particles(y.data()));
+  OutputBlock out;
+  out.state = state_of(block, params_.dimension);
   if (!all_walls_.empty()) {  // the layout's wall block: every wall's ρ, then E
     const std::vector<double> walls = walls_everywhere(y.data());
-    if (domain_->communicator().is_root()) state.insert(state.end(), walls.begin(), walls.end());
+    if (domain_->communicator().is_root()) {
+      out.state.insert(out.state.end(), walls.begin(), walls.end());
+      out.walls = all_walls_.size();
+    }
   }
-  // The serial run's particle set: every particle's constants, kind and owner in key order.
-  ParticleSet set = particle_set();
-  set.constants = ParticleConstants{all.mass, all.id};
-  set.kinds.resize(all.size());
-  set.owners.resize(all.size());
-  for (std::size_t i = 0; i < all.size(); ++i) {
-    set.kinds[i] = kind_of(all.tag[i]);
-    set.owners[i] = owner_of(all.tag[i]);
+  if (block.size() > 0) out.first_key = static_cast<std::size_t>(block.key[0]);
+  // The serial run's particle set: these particles' constants, kinds and owners in key order.
+  out.set = particle_set();
+  out.set.constants = ParticleConstants{block.mass, block.id};
+  out.set.kinds.resize(block.size());
+  out.set.owners.resize(block.size());
+  for (std::size_t i = 0; i < block.size(); ++i) {
+    out.set.kinds[i] = kind_of(block.tag[i]);
+    out.set.owners[i] = owner_of(block.tag[i]);
   }
-  return {std::move(set), std::move(state)};
+  return out;
 }
 
 // prepare or apply of every boundary, each with the state particles it owns.

@@ -548,15 +548,25 @@ std::string series_path(std::size_t s) { return std::string("/diagnostics/") + s
 // =======================================================================================
 // SnapshotWriter
 
+// The rows of a dataset that this rank writes: `local` of them from row `offset`, of `total`
+// in the file (every rank's, concatenated in rank order; one rank: all of them).
+struct Rows {
+  hsize_t local = 0, offset = 0, total = 0;
+};
+
 struct SnapshotWriter::Impl {
-  Impl(const std::string& p, int d)
-      : ctx(p),
+  Impl(const std::string& p, int d, const parallel::Communicator& c)
+      : comm(c),
+        ctx(p),
         path(p),
         xmf_path(xdmf_path_for(p)),
         h5_basename(std::filesystem::path(p).filename().string()),
         tmp_path(detail::temporary_path_for(p)),
         dim(d) {}
 
+  // More than one rank: the file is every rank's, written collectively with parallel HDF5
+  // (MPI-IO); the files beside it (lock, .xmf, renames, disk space) are rank 0's.
+  parallel::Communicator comm;
   Ctx ctx;
   std::string path, xmf_path, h5_basename;
   // The file is written as tmp_path until its first snapshot is complete (or flush/close),
@@ -574,6 +584,7 @@ struct SnapshotWriter::Impl {
   detail::Fd space_fd;  // the file, opened again by this code to reserve disk space
   Handle file;
   Handle ocpl;  // object creation properties shared by groups and datasets
+  Handle xfer;  // data transfer properties: collective MPI-IO on several ranks
   Handle series[kSeriesCount];
   hsize_t diagnostics_rows = 0;
   std::vector<DiagnosticsRow> pending;
@@ -583,6 +594,57 @@ struct SnapshotWriter::Impl {
   bool open = false;
 
   hid_t f() const { return file.get(); }
+  bool collective() const { return comm.size() > 1; }
+  hid_t dxpl() const { return xfer ? xfer.get() : H5P_DEFAULT; }
+
+  // A problem found on some ranks only, made every rank's: the text of the lowest rank that
+  // has one ("" when none has). Collective on several ranks, before any HDF5 call that is.
+  std::string agree(std::string problem) const {
+    if (!collective()) return problem;
+    const double first = comm.min(problem.empty() ? double(comm.size()) : double(comm.rank()));
+    if (first >= double(comm.size())) return {};
+    comm.broadcast(problem, static_cast<int>(first));
+    return problem;
+  }
+
+  // Work on the files beside the HDF5 file (rank 0's), its failure every rank's (thrown as
+  // std::runtime_error with rank 0's message).
+  template <class F>
+  void on_root(F&& work) const {
+    std::string error;
+    if (comm.is_root()) {
+      try {
+        work();
+      } catch (const std::exception& e) {
+        error = e.what();
+        if (!collective()) throw;
+      }
+    }
+    error = agree(error);
+    if (!error.empty()) throw std::runtime_error(error);
+  }
+
+  // Each rank's counts (as many on every rank) as its rows of datasets that hold every rank's.
+  // One collective on several ranks.
+  std::vector<Rows> rows_of(std::initializer_list<std::size_t> local) const {
+    const std::size_t k = local.size();
+    std::vector<Rows> rows;
+    for (const std::size_t n : local) rows.push_back({n, 0, n});
+    if (!collective()) return rows;
+    const auto P = static_cast<std::size_t>(comm.size()), r = static_cast<std::size_t>(comm.rank());
+    std::vector<double> table(k * P, 0.0);  // row q: rank q's counts; one nonzero term per sum, exact
+    for (std::size_t i = 0; i < k; ++i) table[r * k + i] = double(rows[i].local);
+    comm.sum(table);
+    for (std::size_t i = 0; i < k; ++i) {
+      rows[i].offset = rows[i].total = 0;
+      for (std::size_t q = 0; q < P; ++q) {
+        const auto c = static_cast<hsize_t>(table[q * k + i]);
+        if (q < r) rows[i].offset += c;
+        rows[i].total += c;
+      }
+    }
+    return rows;
+  }
 
   Handle object_properties(hid_t cls) const {
     Handle plist(ctx, H5Pcreate(cls), H5Pclose, "cannot create a property list");
@@ -598,21 +660,39 @@ struct SnapshotWriter::Impl {
     ctx.check(g.close(), "cannot close group '" + group_path + "'");
   }
 
-  // Creates a contiguous dataset of the given extents and writes `data` into it.
-  void write_dataset(const std::string& dset_path, hid_t file_type, hid_t mem_type,
-                     std::initializer_list<hsize_t> extents, const void* data) const {
+  // Writes this rank's `rows` (cols values each; cols 0: a 1-D dataset) of dataset `dset`,
+  // whose file dataspace is `file_space`, from `data`. Collective on several ranks, where a
+  // rank without rows selects none.
+  void write_rows(hid_t dset, hid_t mem_type, hid_t file_space, Rows rows, hsize_t cols, const void* data,
+                  const std::string& what) const {
+    const int rank = cols == 0 ? 1 : 2;
+    const hsize_t start[2] = {rows.offset, 0}, count[2] = {rows.local, cols}, one[2] = {1, cols};
+    Handle mem_space(ctx, H5Screate_simple(rank, rows.local > 0 ? count : one, nullptr), H5Sclose, what);
+    static const double nothing[3] = {};  // the buffer of a rank without rows (HDF5 wants one)
+    if (rows.local > 0) {
+      ctx.check(H5Sselect_hyperslab(file_space, H5S_SELECT_SET, start, nullptr, count, nullptr), what);
+    } else {
+      ctx.check(H5Sselect_none(file_space), what);
+      ctx.check(H5Sselect_none(mem_space.get()), what);
+      data = nothing;
+    }
+    ctx.check(H5Dwrite(dset, mem_type, mem_space.get(), file_space, dxpl(), data), what);
+  }
+
+  // Creates a contiguous dataset of rows.total rows (cols values each; cols 0: 1-D) and writes
+  // this rank's rows into it.
+  void write_dataset(const std::string& dset_path, hid_t file_type, hid_t mem_type, Rows rows, hsize_t cols,
+                     const void* data) const {
     const std::string what = "cannot write dataset '" + dset_path + "'";
-    const std::vector<hsize_t> dims(extents);
-    Handle space(ctx, H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
-                 H5Sclose, what);
+    const hsize_t dims[2] = {rows.total, cols};
+    Handle space(ctx, H5Screate_simple(cols == 0 ? 1 : 2, dims, nullptr), H5Sclose, what);
     Handle dset(ctx,
                 H5Dcreate2(f(), dset_path.c_str(), file_type, space.get(), H5P_DEFAULT,
                            ocpl.get(), H5P_DEFAULT),
                 H5Dclose, "cannot create dataset '" + dset_path + "'");
-    hsize_t count = 1;
-    for (const hsize_t d : dims) count *= d;
-    if (count > 0) {
-      ctx.check(H5Dwrite(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), what);
+    if (rows.total > 0) {
+      if (collective()) write_rows(dset.get(), mem_type, space.get(), rows, cols, data, what);
+      else ctx.check(H5Dwrite(dset.get(), mem_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), what);
     }
     ctx.check(dset.close(), what);
   }
@@ -662,27 +742,28 @@ struct SnapshotWriter::Impl {
     ctx.check(H5Fflush(f(), H5F_SCOPE_GLOBAL), "cannot flush the file");
   }
 
-  // Appends k rows (cols values each) to series s.
+  // Appends k rows (cols values each) to series s; on several ranks rank 0's rows (the others
+  // write none: every rank's are the same).
   void append_series(std::size_t s, hid_t mem_type, hsize_t k, const void* data) const {
     const std::string what = "cannot append to dataset '" + series_path(s) + "'";
-    const bool two_d = series_spec[s].per_dimension;
-    const int rank = two_d ? 2 : 1;
-    const hsize_t cols = static_cast<hsize_t>(dim);
-    const hsize_t new_dims[2] = {diagnostics_rows + k, cols};
-    const hsize_t start[2] = {diagnostics_rows, 0};
-    const hsize_t count[2] = {k, cols};
+    const hsize_t cols = series_spec[s].per_dimension ? static_cast<hsize_t>(dim) : 0;
+    const hsize_t new_dims[2] = {diagnostics_rows + k, static_cast<hsize_t>(dim)};
     const hid_t dset = series[s].get();
     ctx.check(H5Dset_extent(dset, new_dims), what);
     Handle file_space(ctx, H5Dget_space(dset), H5Sclose, what);
-    ctx.check(H5Sselect_hyperslab(file_space.get(), H5S_SELECT_SET, start, nullptr, count, nullptr),
-              what);
-    Handle mem_space(ctx, H5Screate_simple(rank, count, nullptr), H5Sclose, what);
-    ctx.check(H5Dwrite(dset, mem_type, mem_space.get(), file_space.get(), H5P_DEFAULT, data), what);
+    write_rows(dset, mem_type, file_space.get(), {comm.is_root() ? k : 0, diagnostics_rows, diagnostics_rows + k},
+               cols, data, what);
   }
 
   void write_pending_diagnostics() {
-    if (pending.empty()) return;
-    const std::size_t k = pending.size();
+    std::size_t k = pending.size();
+    if (collective()) {  // rank 0's rows (every rank's are the same: sums over the ranks)
+      std::vector<double> rows{double(k)};
+      comm.broadcast(rows);
+      k = static_cast<std::size_t>(rows[0]);
+      pending.resize(k);
+    }
+    if (k == 0) return;
     const auto rows = static_cast<hsize_t>(k);
     std::vector<double> real(k);
     std::vector<std::int64_t> integer(k);
@@ -712,16 +793,20 @@ struct SnapshotWriter::Impl {
     pending.clear();
   }
 
+  // 0 … n−1; on several ranks each writes an equal share.
   void ensure_connectivity(std::size_t n) {
     if (connectivity_sizes.count(n) != 0) return;
-    std::vector<std::int64_t> index(n);
-    std::iota(index.begin(), index.end(), std::int64_t{0});
-    write_dataset(detail::connectivity_dataset_path(n), H5T_STD_I64LE, H5T_NATIVE_INT64,
-                  {static_cast<hsize_t>(n)}, index.data());
+    const auto P = static_cast<std::size_t>(comm.size()), r = static_cast<std::size_t>(comm.rank());
+    const std::size_t first = n * r / P, last = n * (r + 1) / P;
+    std::vector<std::int64_t> index(last - first);
+    std::iota(index.begin(), index.end(), static_cast<std::int64_t>(first));
+    write_dataset(detail::connectivity_dataset_path(n), H5T_STD_I64LE, H5T_NATIVE_INT64, {last - first, first, n}, 0,
+                  index.data());
     connectivity_sizes.insert(n);
   }
 
-  void write_snapshot_objects(const SnapshotData& s, std::size_t index) {
+  // Snapshot `index`: this rank's rows of every dataset (`gas`: of the particle datasets).
+  void write_snapshot_objects(const SnapshotData& s, std::size_t index, Rows gas, Rows h, Rows alpha) {
     const std::string group = detail::snapshot_group_path(index);
     create_group(group);
     {
@@ -732,28 +817,28 @@ struct SnapshotWriter::Impl {
       write_numeric_attribute(ctx, g.get(), group, "step", H5T_STD_I64LE, H5T_NATIVE_INT64,
                               &s.step);
     }
-    const auto n = static_cast<hsize_t>(s.n);
     const auto d = static_cast<hsize_t>(dim);
-    write_dataset(group + "/position", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, d}, s.position.data());
-    write_dataset(group + "/velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n, d}, s.velocity.data());
-    write_dataset(group + "/density", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n}, s.density.data());
-    write_dataset(group + "/internal_energy", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n},
-                  s.internal_energy.data());
-    write_dataset(group + "/pressure", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n}, s.pressure.data());
-    write_dataset(group + "/mass", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n}, s.mass.data());
-    write_dataset(group + "/id", H5T_STD_I64LE, H5T_NATIVE_INT64, {n}, s.id.data());
-    if (!s.smoothing_length.empty())
-      write_dataset(group + "/smoothing_length", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n}, s.smoothing_length.data());
-    if (!s.alpha.empty()) write_dataset(group + "/alpha", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {n}, s.alpha.data());
+    const auto real = [&](const char* name, Rows rows, hsize_t cols, std::span<const double> v) {
+      write_dataset(group + "/" + name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, rows, cols, v.data());
+    };
+    real("position", gas, d, s.position);
+    real("velocity", gas, d, s.velocity);
+    real("density", gas, 0, s.density);
+    real("internal_energy", gas, 0, s.internal_energy);
+    real("pressure", gas, 0, s.pressure);
+    real("mass", gas, 0, s.mass);
+    write_dataset(group + "/id", H5T_STD_I64LE, H5T_NATIVE_INT64, gas, 0, s.id.data());
+    if (h.total > 0) real("smoothing_length", h, 0, s.smoothing_length);
+    if (alpha.total > 0) real("alpha", alpha, 0, s.alpha);
     if (s.boundary != nullptr) write_boundary_group(group + "/boundary", *s.boundary);
 
     if (dim == 1) {  // see src/io/xdmf.cpp: 1-D geometry needs explicit y = z = 0
       std::vector<double> xyz(3 * s.n, 0.0);
       for (std::size_t i = 0; i < s.n; ++i) xyz[3 * i] = s.position[i];
-      write_dataset(detail::padded_position_dataset_path(index), H5T_IEEE_F64LE,
-                    H5T_NATIVE_DOUBLE, {n, 3}, xyz.data());
+      write_dataset(detail::padded_position_dataset_path(index), H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, gas, 3,
+                    xyz.data());
     }
-    ensure_connectivity(s.n);
+    ensure_connectivity(gas.total);
   }
 
   // The group `boundary` of a snapshot (BoundarySnapshot); inside the snapshot's group, so it
@@ -764,30 +849,29 @@ struct SnapshotWriter::Impl {
       Handle g(ctx, H5Gopen2(f(), group.c_str(), H5P_DEFAULT), H5Gclose, "cannot open group '" + group + "'");
       write_numeric_attribute(ctx, g.get(), group, "next_id", H5T_STD_I64LE, H5T_NATIVE_INT64, &b.next_id);
     }
-    const auto m = static_cast<hsize_t>(b.id.size());
-    const auto w = static_cast<hsize_t>(b.wall_id.size());
-    const auto u = static_cast<hsize_t>(b.unwrapped_index.size());
+    const std::vector<Rows> rows = rows_of({b.id.size(), b.wall_id.size(), b.unwrapped_index.size()});
+    const Rows m = rows[0], w = rows[1], u = rows[2];
     const auto d = static_cast<hsize_t>(dim);
-    const auto real = [&](const char* name, std::initializer_list<hsize_t> extents, const std::vector<double>& v) {
-      write_dataset(group + "/" + name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, extents, v.data());
+    const auto real = [&](const char* name, Rows r, hsize_t cols, const std::vector<double>& v) {
+      write_dataset(group + "/" + name, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, r, cols, v.data());
     };
-    const auto int64 = [&](const char* name, hsize_t k, const std::vector<std::int64_t>& v) {
-      write_dataset(group + "/" + name, H5T_STD_I64LE, H5T_NATIVE_INT64, {k}, v.data());
+    const auto int64 = [&](const char* name, Rows r, const std::vector<std::int64_t>& v) {
+      write_dataset(group + "/" + name, H5T_STD_I64LE, H5T_NATIVE_INT64, r, 0, v.data());
     };
     int64("index", m, b.index);
-    real("position", {m, d}, b.position);
-    real("velocity", {m, d}, b.velocity);
-    real("density", {m}, b.density);
-    real("internal_energy", {m}, b.internal_energy);
-    real("mass", {m}, b.mass);
+    real("position", m, d, b.position);
+    real("velocity", m, d, b.velocity);
+    real("density", m, 0, b.density);
+    real("internal_energy", m, 0, b.internal_energy);
+    real("mass", m, 0, b.mass);
     int64("id", m, b.id);
-    write_dataset(group + "/kind", H5T_STD_I32LE, H5T_NATIVE_INT32, {m}, b.kind.data());
-    write_dataset(group + "/owner", H5T_STD_I32LE, H5T_NATIVE_INT32, {m}, b.owner.data());
+    write_dataset(group + "/kind", H5T_STD_I32LE, H5T_NATIVE_INT32, m, 0, b.kind.data());
+    write_dataset(group + "/owner", H5T_STD_I32LE, H5T_NATIVE_INT32, m, 0, b.owner.data());
     int64("wall_id", w, b.wall_id);
-    real("wall_density", {w}, b.wall_density);
-    real("wall_internal_energy", {w}, b.wall_internal_energy);
+    real("wall_density", w, 0, b.wall_density);
+    real("wall_internal_energy", w, 0, b.wall_internal_energy);
     int64("unwrapped_index", u, b.unwrapped_index);
-    real("unwrapped_position", {u, d}, b.unwrapped_position);
+    real("unwrapped_position", u, d, b.unwrapped_position);
     create_group(group + "/sides");
     for (const auto& side : b.sides) {
       const std::string sg = group + "/sides/" + side.name;
@@ -814,7 +898,19 @@ struct SnapshotWriter::Impl {
     H5Eclear2(H5E_DEFAULT);
   }
 
+  // Throws std::invalid_argument (on every rank, when any rank's data is inconsistent).
   void validate(const SnapshotData& s) const {
+    std::string problem;
+    try {
+      check_data(s);
+    } catch (const std::invalid_argument& e) {
+      problem = e.what();
+    }
+    problem = agree(problem);
+    if (!problem.empty()) throw std::invalid_argument(problem);
+  }
+
+  void check_data(const SnapshotData& s) const {
     const auto fail = [&](const std::string& problem) {
       throw std::invalid_argument("sphark::io: '" + path + "': snapshot " +
                                   std::to_string(snapshots) + ": " + problem);
@@ -889,19 +985,22 @@ struct SnapshotWriter::Impl {
   // An upper estimate of what writing `s` adds: its arrays, and at least what the last one
   // added (so that a snapshot holding more than these arrays is still covered; for the first,
   // half as much again), plus room for the diagnostics and the metadata.
-  std::uint64_t snapshot_bytes(const SnapshotData& s) const {
-    const std::uint64_t n = s.n, d = static_cast<std::uint64_t>(dim);
+  // `n`: the snapshot's particles (every rank's).
+  std::uint64_t snapshot_bytes(std::uint64_t n) const {
+    const std::uint64_t d = static_cast<std::uint64_t>(dim);
     std::uint64_t b = 8 * n * (2 * d + 5);
     if (dim == 1) b += 24 * n;                          // /xdmf/position_xyz
-    if (connectivity_sizes.count(s.n) == 0) b += 8 * n;  // /xdmf/connectivity_<n>
+    if (connectivity_sizes.count(n) == 0) b += 8 * n;  // /xdmf/connectivity_<n>
     const std::uint64_t arrays = last_growth > 0 ? std::max(b, last_growth) : b + b / 2;
     return arrays + diagnostics_bytes() + metadata_margin;
   }
 
-  // Throws (having written nothing) unless `bytes` more can be written.
+  // Throws (having written nothing) unless `bytes` more can be written. Rank 0 reserves (the
+  // file is one); collective on several ranks.
   void reserve(std::uint64_t bytes, const std::string& what) const {
-    if (!space_fd) return;
-    const std::string why = detail::reserve_space(space_fd.get(), file_end() + bytes);
+    std::string why;
+    if (space_fd) why = detail::reserve_space(space_fd.get(), file_end() + bytes);
+    why = agree(why);
     if (why.empty()) return;
     const std::string kept =
         !committed ? "nothing was written (an existing output is unchanged)"
@@ -916,7 +1015,26 @@ struct SnapshotWriter::Impl {
   // Renames the temporary to `path` and, given its text, writes the .xmf beside it (written
   // first under its own temporary name, renamed second: a reader never sees a .xmf naming
   // snapshots the .h5 does not have yet).
+  // On several ranks rank 0 renames, and every rank learns the outcome (collective).
   void commit(const std::string* xmf_text) {
+    std::string error;
+    if (comm.is_root()) {
+      try {
+        commit_here(xmf_text);
+      } catch (const std::exception& e) {
+        if (!collective()) throw;
+        error = e.what();
+      }
+    }
+    if (!collective()) return;
+    std::vector<double> done{committed ? 1.0 : 0.0};
+    comm.broadcast(done);
+    committed = done[0] != 0.0;
+    error = agree(error);
+    if (!error.empty()) throw std::runtime_error(error);
+  }
+
+  void commit_here(const std::string* xmf_text) {
     const std::string xmf_tmp = detail::temporary_path_for(xmf_path);
     if (xmf_text != nullptr) detail::write_text_file(xmf_tmp, *xmf_text);
     try {
@@ -950,36 +1068,52 @@ struct SnapshotWriter::Impl {
     if (file) close_all();
     open = false;
     space_fd.reset();
-    if (!committed) detail::remove_file(tmp_path);
+    if (!committed && comm.is_root()) detail::remove_file(tmp_path);
     lock.release();
   }
 };
 
 SnapshotWriter::SnapshotWriter(const std::string& path, int dimension, double gamma,
-                               const std::string& case_text, bool overwrite) {
+                               const std::string& case_text, bool overwrite, const parallel::Communicator& comm) {
   if (dimension < 1 || dimension > 3) {
     throw std::invalid_argument("sphark::io: '" + path + "': dimension must be 1, 2 or 3, not " +
                                 std::to_string(dimension));
   }
   if (path.empty()) throw std::invalid_argument("sphark::io: empty output path");
-  auto impl = std::make_unique<Impl>(path, dimension);
+  auto impl = std::make_unique<Impl>(path, dimension, comm);
   if (impl->xmf_path == path) {
     throw std::invalid_argument("sphark::io: '" + path +
                                 "': not a usable output path (it must not end in .xmf, the name of its XDMF companion)");
   }
   QuietHdf5 quiet;
-  // Both files are checked before anything is created, and again by the renames that put
-  // them in place (which never replace a file without `overwrite`).
-  detail::check_creatable(path, overwrite);
-  detail::check_creatable(impl->xmf_path, overwrite);
-  impl->lock = detail::OutputLock(path);
-  impl->overwrite = overwrite;
-  // A temporary left by a run that was killed is this output's own (we hold its lock); it is
-  // unlinked rather than truncated, so that a symbolic link there is not written through.
-  detail::remove_file(impl->tmp_path);
   const std::uint64_t layout_bytes = Impl::metadata_margin + 2 * case_text.size();
-  detail::check_free_space(impl->tmp_path, layout_bytes);
-  const hid_t id = H5Fcreate(impl->tmp_path.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT);
+  impl->on_root([&] {
+    // Both files are checked before anything is created, and again by the renames that put
+    // them in place (which never replace a file without `overwrite`).
+    detail::check_creatable(path, overwrite);
+    detail::check_creatable(impl->xmf_path, overwrite);
+    impl->lock = detail::OutputLock(path);
+    // A temporary left by a run that was killed is this output's own (we hold its lock); it is
+    // unlinked rather than truncated, so that a symbolic link there is not written through.
+    detail::remove_file(impl->tmp_path);
+    detail::check_free_space(impl->tmp_path, layout_bytes);
+  });
+  impl->overwrite = overwrite;
+  Handle fapl(impl->ctx, H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "cannot create a property list");
+  if (impl->collective()) {
+#if defined(SPHARK_HAVE_MPI) && defined(H5_HAVE_PARALLEL)
+    // Every rank opens the file with MPI-IO; metadata (groups, datasets, attributes) is made by
+    // every rank alike and written by one, the particle rows by each rank its own.
+    impl->ctx.check(H5Pset_fapl_mpio(fapl.get(), comm.mpi_comm(), MPI_INFO_NULL), "cannot select MPI-IO");
+    impl->ctx.check(H5Pset_all_coll_metadata_ops(fapl.get(), true), "cannot select collective metadata");
+    impl->ctx.check(H5Pset_coll_metadata_write(fapl.get(), true), "cannot select collective metadata");
+    impl->xfer = Handle(impl->ctx, H5Pcreate(H5P_DATASET_XFER), H5Pclose, "cannot create a property list");
+    impl->ctx.check(H5Pset_dxpl_mpio(impl->xfer.get(), H5FD_MPIO_COLLECTIVE), "cannot select collective writes");
+#else
+    throw std::logic_error("sphark::io: a writer on several ranks needs parallel HDF5 (this sphark is built without)");
+#endif
+  }
+  const hid_t id = H5Fcreate(impl->tmp_path.c_str(), H5F_ACC_EXCL, H5P_DEFAULT, fapl.get());
   if (id < 0) {
     const std::string detail = take_hdf5_error();
     throw std::runtime_error("sphark::io: cannot create '" + path + "' (as '" + impl->tmp_path + "'): " +
@@ -988,7 +1122,7 @@ SnapshotWriter::SnapshotWriter(const std::string& path, int dimension, double ga
   impl->file = Handle(id, H5Fclose);
   impl->open = true;
   try {
-    impl->space_fd = detail::Fd(::open(impl->tmp_path.c_str(), O_RDWR | O_CLOEXEC));
+    if (comm.is_root()) impl->space_fd = detail::Fd(::open(impl->tmp_path.c_str(), O_RDWR | O_CLOEXEC));
     impl->reserve(layout_bytes, "the file's layout");
     impl->create_layout(gamma, case_text);
     impl->flush_file();
@@ -1036,10 +1170,13 @@ void SnapshotWriter::write_snapshot(const SnapshotData& snapshot) {
   if (im.io_failed) im.ctx.fail_plain("an earlier write failed; nothing more is written");
   QuietHdf5 quiet;
   const std::size_t index = im.snapshots;
-  const std::uint64_t before = im.file_end();
-  im.reserve(im.snapshot_bytes(snapshot), "snapshot " + std::to_string(index));
+  const std::vector<Rows> rows =
+      im.rows_of({snapshot.n, snapshot.smoothing_length.size(), snapshot.alpha.size()});
+  const std::size_t n = rows[0].total;  // every rank's particles
+  const std::uint64_t before = im.comm.is_root() ? im.file_end() : 0;
+  im.reserve(im.snapshot_bytes(n), "snapshot " + std::to_string(index));
   try {
-    im.write_snapshot_objects(snapshot, index);
+    im.write_snapshot_objects(snapshot, index, rows[0], rows[1], rows[2]);
   } catch (...) {
     im.io_failed = true;
     im.remove_partial_snapshot(index);
@@ -1049,14 +1186,14 @@ void SnapshotWriter::write_snapshot(const SnapshotData& snapshot) {
   // Each grid is rendered once; the whole document is rewritten (and renamed into place)
   // every time, which costs O(snapshots) bytes per snapshot: ~1.6 kB per grid.
   im.xdmf_grids += detail::render_xdmf_grid(
-      im.h5_basename, im.dim, detail::XdmfGrid{index, snapshot.time, snapshot.step, snapshot.n});
+      im.h5_basename, im.dim, detail::XdmfGrid{index, snapshot.time, snapshot.step, n});
   im.write_diagnostics_and_flush();
-  im.last_growth = im.file_end() - std::min(before, im.file_end());
+  if (im.comm.is_root()) im.last_growth = im.file_end() - std::min(before, im.file_end());
   const std::string xmf = detail::render_xdmf_document(im.xdmf_grids);
   if (!im.committed) {
     im.commit(&xmf);
   } else {
-    detail::write_file_atomically(im.xmf_path, xmf);
+    im.on_root([&] { detail::write_file_atomically(im.xmf_path, xmf); });
   }
 }
 
@@ -1083,7 +1220,7 @@ void SnapshotWriter::close() {
   std::exception_ptr error;
   // After a failed write nothing more is written (see Impl::reserve); rows that do not fit
   // are dropped rather than risk the snapshots already in the file.
-  if (!im.io_failed && !im.pending.empty()) {
+  if (!im.io_failed && (im.collective() || !im.pending.empty())) {  // several ranks: rank 0's rows
     try {
       im.reserve(im.diagnostics_bytes() + Impl::metadata_margin,
                  std::to_string(im.pending.size()) + " diagnostics rows after the last snapshot");

@@ -630,18 +630,42 @@ std::optional<LocalParticles> Domain::migrate(const ParticleView& own) {
   return next;
 }
 
-LocalParticles Domain::gather(const ParticleView& own) const {
-  const int D = dimension_, P = comm_.size();
-  std::vector<double> mine;
-  mine.reserve(own.n * record_size(D, true));
-  for (std::size_t i = 0; i < own.n; ++i) pack(own, i, D, true, mine);
-  const int m = as_count(mine.size());
-  std::vector<int> counts(static_cast<std::size_t>(P)), displs(static_cast<std::size_t>(P) + 1, 0);
-  MPI_Gather(&m, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, comm_.mpi_comm());
-  for (int q = 0; q < P; ++q) displs[q + 1] = displs[q] + counts[q];
-  std::vector<double> all(comm_.is_root() ? static_cast<std::size_t>(displs[P]) : 0);
-  MPI_Gatherv(mine.data(), m, MPI_DOUBLE, all.data(), counts.data(), displs.data(), MPI_DOUBLE, 0, comm_.mpi_comm());
-  return comm_.is_root() ? sorted_records(all, D, true) : LocalParticles{};
+LocalParticles Domain::key_block(const ParticleView& own) const {
+  const int D = dimension_, P = comm_.size(), me = comm_.rank();
+  const auto K = static_cast<std::int64_t>(comm_.sum(static_cast<long long>(own.n)));
+  // Block q's first key; the owner of key k is the last q whose block starts at or before k.
+  std::vector<std::int64_t> first(static_cast<std::size_t>(P) + 1);
+  for (int q = 0; q <= P; ++q) first[q] = K * q / P;
+  const auto block_of = [&](std::int64_t key) {
+    return static_cast<int>(std::upper_bound(first.begin(), first.end(), key) - first.begin() - 1);
+  };
+  // Most particles are in their own rank's block (slabs cut the serial order into runs): they
+  // stay, copied; the others are packed by destination, each buffer sized first.
+  std::vector<std::size_t> count(static_cast<std::size_t>(P), 0);
+  for (std::size_t i = 0; i < own.n; ++i) ++count[static_cast<std::size_t>(block_of(own.key[i]))];
+  std::vector<std::vector<double>> send(static_cast<std::size_t>(P));
+  for (int q = 0; q < P; ++q)
+    if (q != me) send[q].reserve(count[q] * record_size(D, true));
+  LocalParticles stay;
+  reserve(stay, count[me], D, true);
+  for (std::size_t i = 0; i < own.n; ++i) {
+    const int q = block_of(own.key[i]);
+    if (q == me) append(own, i, D, stay);
+    else pack(own, i, D, true, send[q]);
+  }
+  long long bytes = 0;
+  const LocalParticles arrived = sorted_records(all_to_all(comm_, send, bytes), D, true);
+  // The state is in key order, and so what stays; merged with the others in key order.
+  if (!std::is_sorted(stay.key.begin(), stay.key.end())) {
+    std::vector<double> all;
+    all.reserve(stay.size() * record_size(D, true));
+    const ParticleView v = ParticleView::of(stay);
+    for (std::size_t i = 0; i < stay.size(); ++i) pack(v, i, D, true, all);
+    stay = sorted_records(all, D, true);
+  }
+  LocalParticles block;
+  merge(stay, arrived, D, block);
+  return block;
 }
 
 #else  // built without MPI: one rank, never decomposed
@@ -661,7 +685,7 @@ int Domain::exchange(const ParticleView&, const double*, std::size_t, std::span<
 int Domain::finish(int flag, std::optional<RhsFailure>&, StepLimits&) { return flag; }
 std::vector<double> Domain::all_gather(std::span<const double> mine) const { return {mine.begin(), mine.end()}; }
 std::optional<LocalParticles> Domain::migrate(const ParticleView&) { return std::nullopt; }
-LocalParticles Domain::gather(const ParticleView& own) const { return to_particles(own, dimension_); }
+LocalParticles Domain::key_block(const ParticleView& own) const { return to_particles(own, dimension_); }
 double Domain::imbalance(double) const { return 1.0; }
 
 #endif

@@ -1,6 +1,6 @@
 // Domain decomposition (issue 13, step 2; internal to the library): which rank owns which
 // particles, the halo copies the Rhs needs from the other ranks, the migration of particles
-// between steps, and the gathering of a snapshot on rank 0.
+// between steps, and the snapshot's key blocks (one per rank).
 //
 // Ownership: slabs along one axis (the domain's longest), rank q owning the particles whose
 // coordinate x_a (wrapped on a periodic axis) lies in [cut_q, cut_q+1). The cuts balance the
@@ -126,8 +126,11 @@ class Domain {
   // rank).
   std::optional<LocalParticles> migrate(const ParticleView& own);
 
-  // Every rank's particles on rank 0, in key order (the others get an empty set).
-  LocalParticles gather(const ParticleView& own) const;
+  // For a snapshot, written collectively (io::SnapshotWriter): the particles of every rank
+  // whose keys are in this rank's block, in key order. The K keys (0 … K−1, the serial run's
+  // order) are cut into P blocks [⌊K r/P⌋, ⌊K (r+1)/P⌋): block r is rank r's, so each rank
+  // writes consecutive rows of the file and holds about K/P particles (not all K on one rank).
+  LocalParticles key_block(const ParticleView& own) const;
 
   const ExchangeStats& stats() const { return stats_; }
   // The Rhs's own work on this rank (seconds, waits excluded): what the cuts balance.

@@ -23,7 +23,9 @@ exit 1, its snapshots (the last accepted state last) bitwise the plain run's.
 restart_across_rank_counts: a file written on 3 ranks restarts on 2 and on one process, bitwise
 the uninterrupted run (shock_tube_2d; wall_morris_2d, whose walls' ρ and E change owners;
 channel_subsonic_2d, whose inflow and buffer particles are in the file's boundary group). rank_killed: rank 1 of 2 killed mid-run: the job ends, the file opens with
-every snapshot complete. refused_np2: on 2 ranks every command but run, the modern scheme and an
+every snapshot complete. output_np3: the file every rank writes (parallel HDF5) on 3 ranks: an
+existing output and a locked one refused with one message, exit 3, nothing changed; at a size
+limit exit 3, one message, the complete snapshots kept and bitwise the plain run's. refused_np2: on 2 ranks every command but run, the modern scheme and an
 output that cannot be written end with one message, their exit status, no file written, within
 a timeout (no rank waits for another).
 mpirun is run as root with OMPI_ALLOW_RUN_AS_ROOT(_CONFIRM) and --oversubscribe, as in CI.
@@ -396,6 +398,60 @@ def test_rank_killed(tmp):
             fail("snapshot %d: t = %g, %d particles" % (k, t, len(d["density"])))
     print("rank 1 killed after %d snapshots listed: mpirun exit %d; the file opens with %d complete snapshots (last t = %g)"
           % (listed, p.returncode, len(snaps), snaps[-1][0]))
+
+
+def test_output_np3(tmp):
+    # The one file written by every rank (parallel HDF5): its refusals are every rank's, with one
+    # message each (exit 3), and what was there stays as it was; at the size limit the file
+    # keeps its complete snapshots, bitwise the plain run's.
+    case = os.path.join(SRC, "cases", "shock_tube_2d.toml")
+    run = ["run", case, "-q", "--threads", "1", "--set", "output.times=[0.002, 0.004]"]
+    code, _, err = command(run + ["-o", "plain.h5"], tmp)
+    if code != 0:
+        fail("plain run: exit %d: %s" % (code, err))
+    with open(os.path.join(tmp, "plain.h5"), "rb") as f:
+        plain_bytes = f.read()
+    # Exists, no -f.
+    shutil.copy(os.path.join(tmp, "plain.h5"), os.path.join(tmp, "kept.h5"))
+    code, out, err = command(run + ["-o", "kept.h5"], tmp, ranks=3, timeout=60)
+    if code != 3 or (out + err).count("already exists") != 1:
+        fail("an existing output on 3 ranks: exit %d (expected 3), the refusal not printed once: %s" % (code, out + err))
+    with open(os.path.join(tmp, "kept.h5"), "rb") as f:
+        if f.read() != plain_bytes:
+            fail("the refused run on 3 ranks changed the existing file")
+    # Another run holds the lock.
+    import fcntl
+    with open(os.path.join(tmp, "locked.h5.lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        code, out, err = command(run + ["-o", "locked.h5"], tmp, ranks=3, timeout=60)
+    if code != 3 or (out + err).count("another run is writing this output") != 1:
+        fail("a locked output on 3 ranks: exit %d (expected 3), the refusal not printed once: %s" % (code, out + err))
+    if os.path.exists(os.path.join(tmp, "locked.h5")) or os.path.exists(os.path.join(tmp, "locked.h5.tmp")):
+        fail("the refused run on 3 ranks wrote locked.h5")
+    # The size limit (RLIMIT_FSIZE on each rank: writes past it fail as on a full disk) lets the
+    # first snapshot in and not the second (each ~2.2 MB at 30 000 particles).
+    limit = len(plain_bytes) * 2 // 3
+    wrap = [sys.executable, "-c", "import os, resource, sys; resource.setrlimit(resource.RLIMIT_FSIZE, (%d, %d)); "
+            "os.execv(sys.argv[1], sys.argv[1:])" % (limit, limit)]
+    cmd = [mpirun(), "--oversubscribe", "--bind-to", "none", "-np", "3"] + wrap + [SPHARK] + run + ["-o", "full.h5"]
+    try:
+        p = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, timeout=TIMEOUT, env=MPI_ENV)
+    except subprocess.TimeoutExpired:
+        fail("at the size limit on 3 ranks the run did not end within %d s (a rank waits for another?)" % TIMEOUT)
+        return
+    text = p.stdout + p.stderr
+    if p.returncode != 3 or text.count("no space for snapshot") != 1:
+        fail("at the size limit on 3 ranks: exit %d (expected 3), 'no space' not printed once: %s" % (p.returncode, text))
+    kept = base.snapshots(os.path.join(tmp, "full.h5"))
+    whole = base.snapshots(os.path.join(tmp, "plain.h5"))
+    if not 1 <= len(kept) < len(whole):
+        fail("at the size limit the file keeps %d snapshots of %d" % (len(kept), len(whole)))
+    for k, (t, step, d) in enumerate(kept):
+        if (t, step) != whole[k][:2] or any(not np.array_equal(d[f], whole[k][2][f]) for f in d):
+            fail("snapshot %d written on 3 ranks at the size limit differs from the plain run's" % k)
+    print("3 ranks: an existing output and a locked one refused (exit 3, one message, nothing changed); "
+          "at a size limit of %d B exit 3, one message, the file keeps %d complete snapshots of %d, bitwise"
+          % (limit, len(kept), len(whole)))
 
 
 def test_refused_np2(tmp):

@@ -202,11 +202,18 @@ class SphSystem final : public OdeSystem {
   // Between steps: each particle to the rank that owns its position now. This rank's new state,
   // or nothing when no particle changed rank (the same on every rank).
   std::optional<std::vector<double>> migrate(std::span<const double> y);
-  // Every rank's particles on rank 0, in the serial run's order: their particle set (constants,
-  // kinds, owners; next id and sides) and state (the layout of the moving particles and every
-  // Morris wall, total_wall_count()); the particles are empty on the other ranks. Not
-  // decomposed: this system's particle set and y.
-  std::pair<ParticleSet, std::vector<double>> gather(std::span<const double> y) const;
+  // A snapshot's share of this rank (write_state_snapshot writes the shares collectively): the
+  // particles of its key block (parallel::Domain::key_block: about 1/P of all, whichever rank
+  // holds them), in the serial run's order — their particle set (constants, kinds, owners; next
+  // id and sides), their state (that layout, with every Morris wall's block, total_wall_count(),
+  // on rank 0 and none on the others) and the key of the first. Not decomposed: this system's
+  // particle set and y. Collective.
+  struct OutputBlock {
+    ParticleSet set;
+    std::vector<double> state;
+    std::size_t first_key = 0, walls = 0;
+  };
+  OutputBlock output_block(std::span<const double> y) const;
 
  private:
   int evaluate_distributed(double t, const double* y, double* ydot);

@@ -44,6 +44,8 @@
 #include <utility>
 #include <vector>
 
+#include "sphark/parallel/communicator.hpp"
+
 namespace sphark::io {
 
 // Value of the root attribute `format`.
@@ -109,8 +111,15 @@ class SnapshotWriter {
   // is false, is a directory or not a regular file, if its directory is missing or not
   // writable, if another writer holds the output's lock, or if it cannot be created;
   // std::invalid_argument if `path` is empty or ends in .xmf, or `dimension` is not 1, 2 or 3.
-  SnapshotWriter(const std::string& path, int dimension, double gamma,
-                 const std::string& case_text, bool overwrite);
+  //
+  // On a communicator of several ranks every rank constructs the writer of the one file and
+  // every call below is collective: parallel HDF5 writes, in each dataset, every rank's rows
+  // concatenated in rank order (SnapshotData and BoundarySnapshot hold this rank's rows; time,
+  // step, next_id and the sides must be the same on every rank); the diagnostics rows are rank
+  // 0's. Rank 0 alone checks the paths, holds the lock, reserves the space, renames and writes
+  // the .xmf; a failure on any rank throws on every rank.
+  SnapshotWriter(const std::string& path, int dimension, double gamma, const std::string& case_text, bool overwrite,
+                 const parallel::Communicator& comm = parallel::Communicator());
   // Closes (and flushes) like close(); never throws (reports failures on stderr). Destroyed
   // by an exception before the first snapshot, it removes the temporary instead: an existing
   // output stays as it was.

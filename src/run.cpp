@@ -166,7 +166,7 @@ void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::sp
   const auto& p = sys.parameters();
   const int D = v.dimension();
   const bool with_boundary = sys.has_boundaries() || std::find(p.wraps.begin(), p.wraps.begin() + D, true) !=
-                                                         p.wraps.begin() + D;
+                                                         p.wraps.begin() + D;  // (or a periodic axis)
   io::BoundarySnapshot bs;
   ParticleSet own_set;  // the particle set: the block's, or this system's
   if (with_boundary && !domain) own_set = sys.particle_set();
@@ -201,8 +201,16 @@ void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::sp
     for (int q = 0; q < domain->communicator().rank(); ++q) first_row += static_cast<std::size_t>(counts[q]);
   }
   const std::size_t n = gas.size();
-  std::vector<double> pos(D * n), vel(D * n), rho(n), ene(n), pressure(n), mass(n);
-  std::vector<std::int64_t> id(n);
+  // All gas (no inflow or buffer particle in the state): the state's blocks are the datasets'
+  // rows as they are (particle-major positions and velocities), read in place; the positions
+  // are copied only to be wrapped. Nothing else is copied: a snapshot of 10⁶ particles
+  // assembled 88 MB of copies (0.2 s, most of it first touches of fresh pages) before.
+  const bool all_gas = n == v.count();
+  const bool wraps = std::find(p.wraps.begin(), p.wraps.begin() + D, true) != p.wraps.begin() + D;
+  const bool copy_position = !all_gas || wraps;
+  std::vector<double> pos(copy_position ? D * n : 0), vel(all_gas ? 0 : D * n), rho(all_gas ? 0 : n),
+      ene(all_gas ? 0 : n), mass(all_gas ? 0 : n), pressure(n);
+  std::vector<std::int64_t> id(all_gas ? 0 : n);
   // The modern scheme's h_i = η (m_i/ρ_i)^{1/D} (adaptive h) and α_i (the switch: state).
   const bool adaptive = p.scheme.adaptive_h, switched = v.alpha_count() > 0;
   std::vector<double> hs(adaptive ? n : 0), alphas(switched ? n : 0);
@@ -210,26 +218,29 @@ void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::sp
     const std::size_t i = gas[k];
     if (adaptive) hs[k] = p.eta * std::pow(constants.mass[i] / v.rho(i), 1.0 / D);
     if (switched) alphas[k] = v.alpha(i);
-    bool wrapped = false;
-    for (int d = 0; d < D; ++d) {
-      double x = v.x(i, d);
-      if (p.wraps[d]) {
-        const double L = p.domain_max[d] - p.domain_min[d];
-        x -= L * std::floor((x - p.domain_min[d]) / L);
+    pressure[k] = sys.pressure(v.rho(i), v.e(i));
+    if (copy_position) {
+      bool wrapped = false;
+      for (int d = 0; d < D; ++d) {
+        double x = v.x(i, d);
+        if (p.wraps[d]) {
+          const double L = p.domain_max[d] - p.domain_min[d];
+          x -= L * std::floor((x - p.domain_min[d]) / L);
+        }
+        wrapped = wrapped || x != v.x(i, d);
+        pos[k * D + d] = x;
       }
-      wrapped = wrapped || x != v.x(i, d);
-      pos[k * D + d] = x;
-      vel[k * D + d] = v.u(i, d);
+      // The wrapped position is the same point, not the same bits: the pair sums of a restart
+      // from it would round differently. The state's own is kept for those that moved.
+      if (with_boundary && wrapped) {
+        bs.unwrapped_index.push_back(static_cast<std::int64_t>(first_row + k));
+        for (int d = 0; d < D; ++d) bs.unwrapped_position.push_back(v.x(i, d));
+      }
     }
-    // The wrapped position is the same point, not the same bits: the pair sums of a restart
-    // from it would round differently. The state's own is kept for those that moved.
-    if (with_boundary && wrapped) {
-      bs.unwrapped_index.push_back(static_cast<std::int64_t>(first_row + k));
-      for (int d = 0; d < D; ++d) bs.unwrapped_position.push_back(v.x(i, d));
-    }
+    if (all_gas) continue;
+    for (int d = 0; d < D; ++d) vel[k * D + d] = v.u(i, d);
     rho[k] = v.rho(i);
     ene[k] = v.e(i);
-    pressure[k] = sys.pressure(rho[k], ene[k]);
     mass[k] = constants.mass[i];
     id[k] = constants.id[i];
   }
@@ -238,13 +249,13 @@ void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::sp
   s.time = t;
   s.step = step;
   s.n = n;
-  s.position = pos;
-  s.velocity = vel;
-  s.density = rho;
-  s.internal_energy = ene;
+  s.position = copy_position ? std::span<const double>(pos) : v.positions().first(D * n);
+  s.velocity = all_gas ? v.velocities().first(D * n) : std::span<const double>(vel);
+  s.density = all_gas ? v.densities().first(n) : std::span<const double>(rho);
+  s.internal_energy = all_gas ? v.energies().first(n) : std::span<const double>(ene);
   s.pressure = pressure;
-  s.mass = mass;
-  s.id = id;
+  s.mass = all_gas ? std::span<const double>(constants.mass).first(n) : std::span<const double>(mass);
+  s.id = all_gas ? std::span<const std::int64_t>(constants.id).first(n) : std::span<const std::int64_t>(id);
   s.smoothing_length = hs;
   s.alpha = alphas;
   if (with_boundary) {
@@ -254,7 +265,7 @@ void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::sp
     bs.wall_density.assign(v.wall_densities().begin(), v.wall_densities().end());
     bs.wall_internal_energy.assign(v.wall_energies().begin(), v.wall_energies().end());
     // Without boundaries no particle is ever created: the next id follows the gas's (every rank's).
-    const double next_gas_id = id.empty() ? 0.0 : static_cast<double>(*std::max_element(id.begin(), id.end()) + 1);
+    const double next_gas_id = s.id.empty() ? 0.0 : static_cast<double>(*std::max_element(s.id.begin(), s.id.end()) + 1);
     bs.next_id = sys.has_boundaries() ? set.next_id
                  : domain             ? static_cast<std::int64_t>(domain->communicator().max(next_gas_id))
                                       : static_cast<std::int64_t>(next_gas_id);

@@ -1099,6 +1099,28 @@ SnapshotWriter::SnapshotWriter(const std::string& path, int dimension, double ga
     detail::check_free_space(impl->tmp_path, layout_bytes);
   });
   impl->overwrite = overwrite;
+  if (impl->collective()) {
+    // Every rank must write into the file rank 0 checked: the output's directory must be on a
+    // file system they all share (on a cluster, not a node's own /tmp), else each node's ranks
+    // would write a file of their own. Each rank reads rank 0's lock file.
+    std::string holder = comm.is_root() ? impl->lock.holder() : std::string();
+    comm.broadcast(holder);
+    std::string problem;
+    if (!comm.is_root()) {
+      std::string error;
+      const std::string seen = detail::read_lock_holder(path, &error);
+      if (seen != holder)
+        problem = "sphark::io: '" + path + "': rank " + std::to_string(comm.rank()) +
+                  " does not see this output as rank 0 does (its lock file '" + detail::lock_path_for(path) +
+                  (error.empty() ? "' reads '" + seen + "', rank 0 wrote '" + holder + "'" : "': " + error) +
+                  "): the output must be on a file system that every rank shares";
+    }
+    problem = impl->agree(problem);
+    if (!problem.empty()) {
+      impl->lock.release();
+      throw std::runtime_error(problem);
+    }
+  }
   Handle fapl(impl->ctx, H5Pcreate(H5P_FILE_ACCESS), H5Pclose, "cannot create a property list");
   if (impl->collective()) {
 #if defined(SPHARK_HAVE_MPI) && defined(H5_HAVE_PARALLEL)

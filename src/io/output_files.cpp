@@ -90,6 +90,21 @@ void Fd::reset() noexcept {
   fd_ = -1;
 }
 
+std::string read_lock_holder(const std::string& output, std::string* error) {
+  const std::string path = lock_path_for(output);
+  Fd fd(::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW));
+  if (!fd) {
+    if (error) *error = error_text(errno);
+    return {};
+  }
+  char text[320] = {};
+  const ssize_t got = ::pread(fd.get(), text, sizeof text - 1, 0);
+  if (got < 0 && error) *error = error_text(errno);
+  std::string holder = got > 0 ? std::string(text, static_cast<std::size_t>(got)) : std::string();
+  while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
+  return holder;
+}
+
 OutputLock::OutputLock(const std::string& output) : path_(lock_path_for(output)) {
   // The lock file is removed by the run that held it; a run that opened it just before that
   // would hold a lock on a file nobody else can find. So after locking, the path must still
@@ -104,10 +119,7 @@ OutputLock::OutputLock(const std::string& output) : path_(lock_path_for(output))
       const int e = errno;
       if (e != EWOULDBLOCK)
         throw std::runtime_error("sphark::io: cannot lock '" + path_ + "': " + error_text(e));
-      char pid[32] = {};
-      const ssize_t got = ::pread(fd.get(), pid, sizeof pid - 1, 0);
-      std::string holder = got > 0 ? std::string(pid, static_cast<std::size_t>(got)) : std::string();
-      while (!holder.empty() && (holder.back() == '\n' || holder.back() == ' ')) holder.pop_back();
+      const std::string holder = read_lock_holder(output);
       throw std::runtime_error("sphark::io: '" + output + "': another run is writing this output" +
                                (holder.empty() ? std::string() : " (process " + holder + ")") +
                                ", it holds the lock '" + path_ + "'; wait for it to end or choose another output");
@@ -115,10 +127,14 @@ OutputLock::OutputLock(const std::string& output) : path_(lock_path_for(output))
     struct stat locked {}, named {};
     if (::fstat(fd.get(), &locked) == 0 && ::stat(path_.c_str(), &named) == 0 && locked.st_dev == named.st_dev &&
         locked.st_ino == named.st_ino) {
-      // The holder's process id, for the message of a refused run (the lock is what counts).
-      const std::string pid = std::to_string(::getpid()) + "\n";
-      if (::ftruncate(fd.get(), 0) == 0 && ::pwrite(fd.get(), pid.data(), pid.size(), 0) < 0) {
-        // Only informative: a lock file without the pid still locks.
+      // The holder's process id and host, for the message of a refused run (the lock is what
+      // counts) and for the other ranks of this run (SnapshotWriter).
+      char host[256] = {};
+      if (::gethostname(host, sizeof host - 1) != 0) host[0] = '\0';
+      holder_ = std::to_string(::getpid()) + (host[0] ? std::string(" on ") + host : std::string());
+      const std::string text = holder_ + "\n";
+      if (::ftruncate(fd.get(), 0) == 0 && ::pwrite(fd.get(), text.data(), text.size(), 0) < 0) {
+        // Only informative: a lock file without the holder still locks.
       }
       fd_ = std::move(fd);
       return;
@@ -131,6 +147,7 @@ OutputLock& OutputLock::operator=(OutputLock&& o) noexcept {
   if (this != &o) {
     release();
     path_ = std::move(o.path_);
+    holder_ = std::move(o.holder_);
     fd_ = std::move(o.fd_);
   }
   return *this;

@@ -52,11 +52,17 @@ class OutputLock {
   ~OutputLock() { release(); }
   // Removes the lock file (while still holding the lock) and unlocks.
   void release() noexcept;
+  // What the holder wrote into the lock file: "PID on HOST" (a refused run names it; the other
+  // ranks of a run read it to know that they see the output's directory as rank 0 does).
+  const std::string& holder() const { return holder_; }
 
  private:
-  std::string path_;
+  std::string path_, holder_;
   Fd fd_;
 };
+// The holder written in the lock file of `output` (OutputLock::holder), "" when it cannot be read;
+// `error` then gets why (strerror text), or "" when the file is there but empty.
+std::string read_lock_holder(const std::string& output, std::string* error = nullptr);
 
 // Makes sure that the file open as `fd` can grow to `end` bytes: against RLIMIT_FSIZE and by
 // allocating the disk blocks (fallocate, the file's size unchanged). Returns "" or why not

@@ -25,7 +25,9 @@ the uninterrupted run (shock_tube_2d; wall_morris_2d, whose walls' ρ and E chan
 channel_subsonic_2d, whose inflow and buffer particles are in the file's boundary group). rank_killed: rank 1 of 2 killed mid-run: the job ends, the file opens with
 every snapshot complete. output_np3: the file every rank writes (parallel HDF5) on 3 ranks: an
 existing output and a locked one refused with one message, exit 3, nothing changed; at a size
-limit exit 3, one message, the complete snapshots kept and bitwise the plain run's. refused_np2: on 2 ranks every command but run, the modern scheme and an
+limit exit 3, one message, the complete snapshots kept and bitwise the plain run's; an output
+directory that rank 1 sees differently (its own tmpfs, as a node-local /tmp on a cluster)
+refused with one message, exit 3, nothing left. refused_np2: on 2 ranks every command but run, the modern scheme and an
 output that cannot be written end with one message, their exit status, no file written, within
 a timeout (no rank waits for another).
 mpirun is run as root with OMPI_ALLOW_RUN_AS_ROOT(_CONFIRM) and --oversubscribe, as in CI.
@@ -449,6 +451,33 @@ def test_output_np3(tmp):
     for k, (t, step, d) in enumerate(kept):
         if (t, step) != whole[k][:2] or any(not np.array_equal(d[f], whole[k][2][f]) for f in d):
             fail("snapshot %d written on 3 ranks at the size limit differs from the plain run's" % k)
+    # Rank 1 sees another directory at the output's path (its own tmpfs mounted there, in a
+    # mount namespace of its own: a node-local /tmp on a cluster): refused before HDF5 creates
+    # anything, one message, exit 3, nothing left in rank 0's directory.
+    shared = os.path.join(tmp, "shared")
+    os.mkdir(shared)
+    private = ("import os, subprocess, sys\n"
+               "if os.environ.get('OMPI_COMM_WORLD_RANK') == '1':\n"
+               "    os.execvp('unshare', ['unshare', '-m', 'sh', '-c', 'mount -t tmpfs none \"$0\" && exec \"$@\"', %r] + sys.argv[1:])\n"
+               "os.execv(sys.argv[1], sys.argv[1:])\n" % shared)
+    probe = subprocess.run(["unshare", "-m", "true"], capture_output=True)
+    if probe.returncode != 0:
+        print("a directory rank 1 does not share: not tried (unshare -m not permitted here: %s)" % probe.stderr.strip())
+    else:
+        cmd = [mpirun(), "--oversubscribe", "--bind-to", "none", "-np", "3", sys.executable, "-c", private, SPHARK] + \
+            run + ["-o", os.path.join(shared, "out.h5")]
+        try:
+            p = subprocess.run(cmd, cwd=tmp, capture_output=True, text=True, timeout=60, env=MPI_ENV)
+        except subprocess.TimeoutExpired:
+            fail("a directory rank 1 does not share: the run did not end within 60 s (a rank waits for another?)")
+            return
+        text = p.stdout + p.stderr
+        if p.returncode != 3 or text.count("does not see this output as rank 0 does") != 1:
+            fail("a directory rank 1 does not share: exit %d (expected 3), the refusal not printed once: %s"
+                 % (p.returncode, text))
+        if os.listdir(shared):
+            fail("a directory rank 1 does not share: the refused run left %s" % os.listdir(shared))
+        print("a directory rank 1 does not share (its own tmpfs there): exit 3, one message, nothing left")
     print("3 ranks: an existing output and a locked one refused (exit 3, one message, nothing changed); "
           "at a size limit of %d B exit 3, one message, the file keeps %d complete snapshots of %d, bitwise"
           % (limit, len(kept), len(whole)))

@@ -294,9 +294,12 @@ class Traversal final : public PairLoop, private SlabPlan {
     const Accumulator* A = acc_.data();
     const Fields* P = part_.data();
     const std::uint8_t* mask = in.limit_mask;
-    double min_force = std::numeric_limits<double>::infinity();
-    double min_signal = std::numeric_limits<double>::infinity();
-#pragma omp parallel num_threads(nthreads) reduction(min : min_force, min_signal)
+    // h is the same for every particle, and √(h/√a²) falls as a² grows, h/s as s grows — each
+    // step correctly rounded, so monotone in floating point too: the minima of (23) and (24)
+    // are those of the particle with the largest a², and the largest signal term s, exactly.
+    // One square root pair and one division per evaluation instead of per particle.
+    double max_a_sq = 0.0, max_signal = -1.0;  // −1: no particle with the criterion (s ≥ 0)
+#pragma omp parallel num_threads(nthreads) reduction(max : max_a_sq, max_signal)
     for (std::size_t part = omp_get_thread_num(); part + 1 < part_k_.size(); part += omp_get_num_threads())
     for (std::size_t k = part_k_[part]; k < part_k_[part + 1]; ++k) {
       const std::size_t i = order[k];
@@ -321,13 +324,14 @@ class Traversal final : public PairLoop, private SlabPlan {
       }
       const std::uint8_t criteria = mask ? mask[i] : std::uint8_t{limit_both};
       // (23) force criterion and (24) Courant–viscous criterion of this particle.
-      if ((criteria & limit_force) && a_sq > 0.0) min_force = std::min(min_force, std::sqrt(h / std::sqrt(a_sq)));
+      if (criteria & limit_force) max_a_sq = std::max(max_a_sq, a_sq);
       if (criteria & limit_signal) {
         const double c = P[k].c;
-        min_signal = std::min(min_signal, h / (c + 1.2 * (alpha_cfl * c + beta_cfl * A[k].mu_max)));
+        max_signal = std::max(max_signal, c + 1.2 * (alpha_cfl * c + beta_cfl * A[k].mu_max));
       }
     }
-    return StepLimits{min_force, min_signal};
+    const double inf = std::numeric_limits<double>::infinity();
+    return StepLimits{max_a_sq > 0.0 ? std::sqrt(h / std::sqrt(max_a_sq)) : inf, max_signal >= 0.0 ? h / max_signal : inf};
   }
 
   static constexpr std::size_t min_parallel_particles = 4096;

@@ -113,7 +113,8 @@ class SnapshotWriter {
   // std::invalid_argument if `path` is empty or ends in .xmf, or `dimension` is not 1, 2 or 3.
   //
   // On a communicator of several ranks every rank constructs the writer of the one file and
-  // every call below is collective: parallel HDF5 writes, in each dataset, every rank's rows
+  // every call below is collective, close() and the destructor too (destroy it on every rank
+  // together, or after a failure that every rank shares: parallel::on_every_rank): parallel HDF5 writes, in each dataset, every rank's rows
   // concatenated in rank order (SnapshotData and BoundarySnapshot hold this rank's rows; time,
   // step, next_id and the sides must be the same on every rank); the diagnostics rows are rank
   // 0's. Rank 0 alone checks the paths, holds the lock, reserves the space, renames and writes

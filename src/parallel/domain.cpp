@@ -639,30 +639,26 @@ LocalParticles Domain::key_block(const ParticleView& own) const {
   const auto block_of = [&](std::int64_t key) {
     return static_cast<int>(std::upper_bound(first.begin(), first.end(), key) - first.begin() - 1);
   };
-  // Most particles are in their own rank's block (slabs cut the serial order into runs): they
-  // stay, copied; the others are packed by destination, each buffer sized first.
+  // A rank's particles are in key order (decompose, migrate and the flow boundaries keep them
+  // so), and so are those that stay. Most are in their own rank's block (slabs cut the serial
+  // order into runs): they stay, copied; the others are packed by destination, each buffer
+  // sized first.
+  if (comm_.min(in_key_order(own) ? 1.0 : 0.0) == 0.0)  // every rank's answer: all throw, none waits
+    throw std::logic_error("Domain::key_block: the particles of some rank are not in key order");
+  std::vector<int> dest(own.n);
   std::vector<std::size_t> count(static_cast<std::size_t>(P), 0);
-  for (std::size_t i = 0; i < own.n; ++i) ++count[static_cast<std::size_t>(block_of(own.key[i]))];
+  for (std::size_t i = 0; i < own.n; ++i) ++count[static_cast<std::size_t>(dest[i] = block_of(own.key[i]))];
   std::vector<std::vector<double>> send(static_cast<std::size_t>(P));
   for (int q = 0; q < P; ++q)
     if (q != me) send[q].reserve(count[q] * record_size(D, true));
   LocalParticles stay;
   reserve(stay, count[me], D, true);
   for (std::size_t i = 0; i < own.n; ++i) {
-    const int q = block_of(own.key[i]);
-    if (q == me) append(own, i, D, stay);
-    else pack(own, i, D, true, send[q]);
+    if (dest[i] == me) append(own, i, D, stay);
+    else pack(own, i, D, true, send[dest[i]]);
   }
   long long bytes = 0;
   const LocalParticles arrived = sorted_records(all_to_all(comm_, send, bytes), D, true);
-  // The state is in key order, and so what stays; merged with the others in key order.
-  if (!std::is_sorted(stay.key.begin(), stay.key.end())) {
-    std::vector<double> all;
-    all.reserve(stay.size() * record_size(D, true));
-    const ParticleView v = ParticleView::of(stay);
-    for (std::size_t i = 0; i < stay.size(); ++i) pack(v, i, D, true, all);
-    stay = sorted_records(all, D, true);
-  }
   LocalParticles block;
   merge(stay, arrived, D, block);
   return block;

@@ -93,9 +93,11 @@ class Traversal final : public PairLoop, private SlabPlan {
       pad.pr2 = pad.c = 0.0;
     }
     if (acc_.size() != n) acc_.resize(n);
+    if (c_.size() != n) c_.resize(n);
     const auto& order = cells_.order();
     Fields* P = part_.data();
     Accumulator* A = acc_.data();
+    double* C = c_.data();
     const EquationOfState eos = params_.eos;
 #pragma omp parallel num_threads(nthreads)
     for (std::size_t part = omp_get_thread_num(); part + 1 < part_k_.size(); part += omp_get_num_threads())
@@ -116,7 +118,7 @@ class Traversal final : public PairLoop, private SlabPlan {
       p.rho = rho;
       const double pi = eos.pressure(rho, ene);  // (10), or the isothermal p = c_s² ρ (eos.hpp)
       p.pr2 = pi / (rho * rho);
-      p.c = eos.sound_speed_of(rho, pi);
+      p.c = C[k] = eos.sound_speed_of(rho, pi);
       A[k] = Accumulator{};
     }
   }
@@ -297,7 +299,7 @@ class Traversal final : public PairLoop, private SlabPlan {
     const double alpha_cfl = F::viscous ? params_.viscosity.alpha : 0.0;
     const double beta_cfl = F::viscous ? params_.viscosity.beta : 0.0;
     const Accumulator* A = acc_.data();
-    const Fields* P = part_.data();
+    const double* C = c_.data();
     const std::uint8_t* mask = in.limit_mask;
     // h is the same for every particle, and √(h/√a²) falls as a² grows, h/s as s grows — each
     // step correctly rounded, so monotone in floating point too: the minima of (23) and (24)
@@ -331,7 +333,7 @@ class Traversal final : public PairLoop, private SlabPlan {
       // (23) force criterion and (24) Courant–viscous criterion of this particle.
       if (criteria & limit_force) max_a_sq = std::max(max_a_sq, a_sq);
       if (criteria & limit_signal) {
-        const double c = P[k].c;
+        const double c = C[k];
         max_signal = std::max(max_signal, c + 1.2 * (alpha_cfl * c + beta_cfl * A[k].mu_max));
       }
     }
@@ -351,6 +353,10 @@ class Traversal final : public PairLoop, private SlabPlan {
   AlignedVector<Fields> part_;
   std::array<AlignedVector<double>, D> x_;
   AlignedVector<Accumulator> acc_;
+  // The sound speeds again, in cell order, for the scatter's (24): reading them from the records
+  // streamed a 64-byte line per particle for 8 bytes (bench rhs 2D 1e6, one thread, five alternated
+  // runs: the scatter 5.8 → 4.2 ns per particle, the Rhs 86.8 → 85.7; bitwise the same).
+  AlignedVector<double> c_;
   std::vector<NeighbourList> lists_;
 };
 

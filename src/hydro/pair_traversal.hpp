@@ -231,9 +231,9 @@ class Traversal final : public PairLoop, private SlabPlan {
                 if constexpr (D > 1) a1 -= mj * terms.fp * dx[1];
                 if constexpr (D > 2) a2 -= mj * terms.fp * dx[2];
                 // max_j |μ_ij| of (24): a maximum, the same in any order (the padding's μ is
-                // ±0, not above the start 0). In the vector loop: 3% faster in 2D, 5–10% in 3D
-                // (AVX-512; AVX2 and baseline unchanged). 1D (no lanes) keeps its own loop below:
-                // 3% faster there.
+                // ±0, not above the start 0). In the vector loop: 2–3% faster in 2D and 3D
+                // (AVX-512, medians of five alternated bench runs; AVX2 and baseline unchanged).
+                // 1D (no lanes) keeps its own loop below: 3% faster there.
                 if constexpr (F::viscous && D > 1) mu_max = terms.mu > mu_max ? terms.mu : mu_max;
               }
               if constexpr (F::viscous && D == 1)

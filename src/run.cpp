@@ -165,8 +165,8 @@ void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::sp
   const ParticleConstants& constants = domain ? block.set.constants : sys.particles();
   const auto& p = sys.parameters();
   const int D = v.dimension();
-  const bool with_boundary = sys.has_boundaries() || std::find(p.wraps.begin(), p.wraps.begin() + D, true) !=
-                                                         p.wraps.begin() + D;  // (or a periodic axis)
+  const bool wraps = std::find(p.wraps.begin(), p.wraps.begin() + D, true) != p.wraps.begin() + D;  // a periodic axis
+  const bool with_boundary = sys.has_boundaries() || wraps;
   io::BoundarySnapshot bs;
   ParticleSet own_set;  // the particle set: the block's, or this system's
   if (with_boundary && !domain) own_set = sys.particle_set();
@@ -206,7 +206,6 @@ void write_state_snapshot(io::SnapshotWriter& out, const SphSystem& sys, std::sp
   // are copied only to be wrapped. Nothing else is copied: a snapshot of 10⁶ particles
   // assembled 88 MB of copies (0.2 s, most of it first touches of fresh pages) before.
   const bool all_gas = n == v.count();
-  const bool wraps = std::find(p.wraps.begin(), p.wraps.begin() + D, true) != p.wraps.begin() + D;
   const bool copy_position = !all_gas || wraps;
   std::vector<double> pos(copy_position ? D * n : 0), vel(all_gas ? 0 : D * n), rho(all_gas ? 0 : n),
       ene(all_gas ? 0 : n), mass(all_gas ? 0 : n), pressure(n);

@@ -1017,21 +1017,21 @@ struct SnapshotWriter::Impl {
   // snapshots the .h5 does not have yet).
   // On several ranks rank 0 renames, and every rank learns the outcome (collective).
   void commit(const std::string* xmf_text) {
-    std::string error;
-    if (comm.is_root()) {
-      try {
-        commit_here(xmf_text);
-      } catch (const std::exception& e) {
-        if (!collective()) throw;
-        error = e.what();
-      }
+    // Whether the rename happened (it may have, and the .xmf failed after it): rank 0's, on
+    // every rank, failure or not.
+    const auto share_committed = [this] {
+      if (!collective()) return;
+      std::vector<double> done{committed ? 1.0 : 0.0};
+      comm.broadcast(done);
+      committed = done[0] != 0.0;
+    };
+    try {
+      on_root([&] { commit_here(xmf_text); });
+    } catch (...) {
+      share_committed();
+      throw;
     }
-    if (!collective()) return;
-    std::vector<double> done{committed ? 1.0 : 0.0};
-    comm.broadcast(done);
-    committed = done[0] != 0.0;
-    error = agree(error);
-    if (!error.empty()) throw std::runtime_error(error);
+    share_committed();
   }
 
   void commit_here(const std::string* xmf_text) {

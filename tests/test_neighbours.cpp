@@ -1,5 +1,6 @@
 // The cell list equals brute force: random particle sets in 1D/2D/3D, free and periodic
-// axes, particles packed within 2h of both seams of a periodic axis (SPEC (26)).
+// axes, particles packed within 2h of both seams of a periodic axis (SPEC (26)). And the slab
+// order of the symmetric pair loops (src/hydro/pair_isa.hpp) keeps the sums' order.
 #include <boost/test/unit_test.hpp>
 
 #include <algorithm>
@@ -10,6 +11,11 @@
 #include <utility>
 
 #include "sphark/neighbours/cell_list.hpp"
+// The slab schedule of the pair loops, in a namespace of this file's own (baseline code).
+#define SPHARK_KERNEL_ISA slab_order_test
+#include "../src/hydro/pair_isa.hpp"
+#include "../src/hydro/pair_isa_end.hpp"
+#undef SPHARK_KERNEL_ISA
 
 using namespace sphark;
 
@@ -293,6 +299,70 @@ BOOST_AUTO_TEST_CASE(keys_order_the_particles_within_each_cell) {
     BOOST_TEST(moved == 0u);
     BOOST_TEST(permuted > 0u);  // the keys did reorder some cells (else the test shows nothing)
   }
+}
+
+// SlabPlan::order_slabs() lets each thread run its slabs as a wave (0, 2, 1, 4, 3, …) instead of
+// all even slabs, a barrier, then all odd ones. It must not change any sum: every layer must
+// still receive its two slabs' terms in the two-colour schedule's order (the even slab's first;
+// on a periodic layer axis with an odd count the last slab, which borders slab 0, last of all),
+// and no two neighbouring slabs may run at once. Checked for every split of 1–13 slabs among
+// 1–4 threads, free and periodic; with one thread nothing may wait for a barrier.
+BOOST_AUTO_TEST_CASE(slab_order_keeps_the_two_colour_sums_and_runs_no_neighbours_at_once) {
+  using Plan = sphark::hydro::slab_order_test::SlabPlan;
+  std::size_t splits = 0;
+  for (const bool periodic : {false, true})
+    for (std::size_t S = 1; S <= 13; ++S)
+      for (std::size_t parts = 1; parts <= 4; ++parts) {
+        // The old schedule's colours (its phases), written out independently of the plan.
+        const bool third = periodic && S > 1 && S % 2 == 1;
+        auto colour = [&](std::size_t s) { return third && s == S - 1 ? 2 : int(s % 2); };
+        // Every split: cut points 0 = c_0 <= c_1 <= ... <= c_parts = S.
+        std::vector<std::size_t> cut(parts + 1, 0);
+        cut[parts] = S;
+        for (;;) {
+          Plan plan;
+          plan.slabs_ = S;
+          plan.part_slab_ = cut;
+          plan.order_slabs(periodic);
+          // When each slab runs: (stage, part, position in the part's sequence).
+          std::vector<std::array<std::size_t, 3>> when(S, {9, 9, 9});
+          std::size_t seen = 0;
+          for (std::size_t part = 0; part < parts; ++part)
+            for (int stage = 0; stage < 3; ++stage) {
+              if (parts == 1) BOOST_REQUIRE(stage == 0 || plan.slabs_of(part, stage).begin() == plan.slabs_of(part, stage).end());
+              std::size_t pos = 0;
+              for (const std::uint32_t s : plan.slabs_of(part, stage)) {
+                BOOST_REQUIRE(s < S);
+                BOOST_REQUIRE(s >= cut[part] && s < cut[part + 1]);  // a part runs its own slabs
+                BOOST_REQUIRE_EQUAL(when[s][0], 9u);                 // once
+                BOOST_REQUIRE(stage < plan.stages_);
+                when[s] = {std::size_t(stage), part, pos++};
+                ++seen;
+              }
+            }
+          BOOST_REQUIRE_EQUAL(seen, S);
+          // Layer s (the first of slab s) receives slab s's terms and those of the slab below.
+          for (std::size_t s = 0; s < S; ++s) {
+            if (s == 0 && !(periodic && S > 1)) continue;
+            const std::size_t below = s == 0 ? S - 1 : s - 1;
+            const std::size_t x = colour(below) < colour(s) ? below : s, y = x == s ? below : s;
+            const auto &wx = when[x], &wy = when[y];
+            // No two neighbours at once: different threads only in different stages.
+            BOOST_REQUIRE(wx[1] == wy[1] || wx[0] != wy[0]);
+            // The lower colour first: an earlier stage, or earlier in the same thread's stage.
+            BOOST_REQUIRE(wx[0] < wy[0] || (wx[0] == wy[0] && wx[1] == wy[1] && wx[2] < wy[2]));
+          }
+          ++splits;
+          // The next split.
+          std::size_t i = parts - 1;
+          while (i >= 1 && cut[i] == S) --i;
+          if (i == 0) break;
+          ++cut[i];
+          for (std::size_t k = i + 1; k < parts; ++k) cut[k] = cut[i];
+        }
+      }
+  BOOST_TEST_MESSAGE("slab orders checked: " << splits);
+  BOOST_CHECK_GT(splits, 1000u);
 }
 
 BOOST_AUTO_TEST_CASE(too_short_periodic_axis_is_an_error) {

@@ -233,7 +233,7 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
 #pragma omp parallel num_threads(nthreads)
     {
       NeighbourList& nb = lists_[omp_get_thread_num()];
-      each_slab(cells_, [&](std::size_t slab) {
+      each_slab([&](std::size_t slab) {
         const std::size_t per_layer = cells_.cells_per_layer();
         const std::size_t first = slab * width_ * per_layer;
         const std::size_t last = std::min(cells_.layer_count(), (slab + 1) * width_) * per_layer;

@@ -245,24 +245,74 @@ struct SlabPlan {
     }
     part_k_.resize(parts + 1);
     for (std::size_t p = 0; p <= parts; ++p) part_k_[p] = slab_begin(part_slab_[p]);
+    order_slabs(cells.layer_axis_periodic());
   }
 
-  // Inside the pair loop's parallel region: body(slab) for this thread's slabs, all even slabs,
-  // a barrier, all odd ones (and, on a periodic layer axis with an odd slab count, a barrier and
-  // the last slab alone, which borders slab 0 across the seam). Every thread calls it (the
-  // barriers). The time of each slab is its cost for the next plan().
-  template <class CellListT, class Body>
-  void each_slab(const CellListT& cells, Body&& body) {
-    const std::size_t slabs = slabs_, team = static_cast<std::size_t>(omp_get_num_threads());
-    const bool third = cells.layer_axis_periodic() && slabs > 1 && slabs % 2 == 1;
-    for (int phase = 0; phase < (third ? 3 : 2); ++phase) {
-      if (phase > 0) {
+  // The order in which the threads run the slabs (the sums' order is the two-colour schedule's,
+  // pair_traversal.hpp): thread t runs the slabs of stage 0, then after a barrier those of stage
+  // 1, then (stage 2, a periodic layer axis with an odd slab count) after another barrier those
+  // of stage 2: slabs_of(t, stage). Each layer receives the pairs of two slabs, its own and the
+  // one before (across the seam on a periodic layer axis), in the order of their colours
+  // (colour(): even slabs 0, odd 1, the last one 2 when it borders slab 0 across the seam on an
+  // odd count). Any order that runs every slab after its neighbours of lower colour, and no
+  // two neighbours at once, adds the same terms to every particle in the same order. So a
+  // thread runs its own slabs in stage 0 as a wave, 0, 2, 1, 4, 3, …, each odd slab right after
+  // the even one above it — the layers they share still in cache — instead of all even slabs
+  // and then all odd ones (two passes over the state, from memory at 10⁶ particles); only a
+  // slab whose neighbour of lower colour belongs to another thread waits for the barrier of
+  // its colour's stage. With one thread nothing waits; the sums are the same as with two.
+  void order_slabs(bool periodic_layers) {
+    const std::size_t S = slabs_, parts = part_slab_.size() - 1;
+    third_ = periodic_layers && S > 1 && S % 2 == 1;
+    periodic_layers_ = periodic_layers && S > 1;
+    stages_ = third_ ? 3 : 2;
+    sequence_.clear();
+    sequence_at_.assign(1, 0);
+    done_.assign(S, 0);
+    for (std::size_t t = 0; t < parts; ++t) {
+      const std::size_t a = part_slab_[t], b = part_slab_[t + 1];
+      // Ready in stage 0: not run yet, and every neighbour of lower colour this thread's and run.
+      auto ready = [&](std::size_t s) {
+        if (done_[s]) return false;
+        for (const std::size_t nb : {below(s), above(s)})
+          if (nb != none && colour(nb) < colour(s) && (nb < a || nb >= b || !done_[nb])) return false;
+        return true;
+      };
+      auto take = [&](std::size_t s) {
+        if (!ready(s)) return false;
+        done_[s] = 1;
+        sequence_.push_back(static_cast<std::uint32_t>(s));
+        return true;
+      };
+      for (std::size_t s = a; s < b; ++s) {
+        take(s);
+        if (s > a) take(s - 1);  // an odd slab once the even one above it has run
+      }
+      for (bool more = true; more;) {  // the last slab, across the seam from slab 0
+        more = false;
+        for (std::size_t s = a; s < b; ++s) more = take(s) || more;
+      }
+      sequence_at_.push_back(sequence_.size());
+      for (int stage = 1; stage < 3; ++stage) {  // the rest wait for their colour's barrier
+        for (std::size_t s = a; s < b; ++s)
+          if (!done_[s] && colour(s) == stage) sequence_.push_back(static_cast<std::uint32_t>(s));
+        sequence_at_.push_back(sequence_.size());
+      }
+    }
+  }
+
+  // Inside a pair loop's parallel region: body(slab) for this thread's slabs in the order of
+  // order_slabs(), with a barrier before stages 1 and 2. Every thread calls it (the barriers).
+  // The time of each slab is its cost for the next plan().
+  template <class Body>
+  void each_slab(Body&& body) {
+    const std::size_t team = static_cast<std::size_t>(omp_get_num_threads()), parts = part_slab_.size() - 1;
+    for (int stage = 0; stage < stages_; ++stage) {
+      if (stage > 0) {
 #pragma omp barrier
       }
-      for (std::size_t part = omp_get_thread_num(); part + 1 < part_slab_.size(); part += team)
-        for (std::size_t slab = part_slab_[part]; slab < part_slab_[part + 1]; ++slab) {
-          const bool alone = third && slab == slabs - 1;
-          if (phase == 2 ? !alone : (alone || slab % 2 != static_cast<std::size_t>(phase))) continue;
+      for (std::size_t part = omp_get_thread_num(); part < parts; part += team)
+        for (const std::uint32_t slab : slabs_of(part, stage)) {
           const auto slab_t0 = Clock::now();
           body(slab);
           slab_cost_[slab] = std::chrono::duration<double>(Clock::now() - slab_t0).count();
@@ -270,9 +320,29 @@ struct SlabPlan {
     }
   }
 
+  struct SlabRange {
+    const std::uint32_t *first, *last;
+    const std::uint32_t* begin() const { return first; }
+    const std::uint32_t* end() const { return last; }
+  };
+  SlabRange slabs_of(std::size_t part, int stage) const {
+    const std::size_t at = 3 * part + static_cast<std::size_t>(stage);
+    return {sequence_.data() + sequence_at_[at], sequence_.data() + sequence_at_[at + 1]};
+  }
+
+  static constexpr std::size_t none = ~std::size_t{0};
+  int colour(std::size_t s) const { return third_ && s == slabs_ - 1 ? 2 : static_cast<int>(s % 2); }
+  std::size_t below(std::size_t s) const { return s > 0 ? s - 1 : periodic_layers_ ? slabs_ - 1 : none; }
+  std::size_t above(std::size_t s) const { return s + 1 < slabs_ ? s + 1 : periodic_layers_ ? 0 : none; }
+
   std::size_t width_ = 1, slabs_ = 0;            // slabs of layers (plan())
   std::vector<double> slab_cost_;                // seconds per slab, last evaluation (or particles)
   std::vector<std::size_t> part_slab_, part_k_;  // per thread: slabs and particles owned
+  bool third_ = false, periodic_layers_ = false;  // order_slabs()
+  int stages_ = 2;
+  std::vector<std::uint32_t> sequence_;   // per thread, its slabs of stages 0, 1, 2
+  std::vector<std::size_t> sequence_at_;  // where thread t's stage s starts: [3 t + s]
+  std::vector<std::uint8_t> done_;
 };
 
 }  // namespace

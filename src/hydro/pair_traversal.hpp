@@ -130,17 +130,18 @@ class Traversal final : public PairLoop, private SlabPlan {
   // half stencil of the cell list) and its terms are added to both particles, with the sign
   // of the antisymmetric ∇W. Deterministic schedule: the layers of cells (CellList) are
   // grouped into slabs of a width fixed by the geometry; a slab's pairs reach only itself and
-  // the first layer of the next slab, so all even slabs run concurrently, then all odd ones
-  // (and, on a periodic layer axis with an odd slab count, the last slab alone). Within a
-  // slab, cells and particles go in cell order, so every particle receives its contributions
-  // in one fixed order whatever the thread count: 1 and 2 threads are bitwise identical.
+  // the first layer of the next slab, so even slabs can run concurrently, and so can odd
+  // ones (and, on a periodic layer axis with an odd slab count, the last slab alone); a layer
+  // receives its even slab's terms before its odd slab's, whichever thread runs them and
+  // whenever (SlabPlan::order_slabs). Within a slab, cells and particles go in cell order, so
+  // every particle receives its contributions in one fixed order whatever the thread count:
+  // 1 and 2 threads are bitwise identical.
   void pair_loop(int nthreads) {
     const double support = Kernel::support * params_.h;
     const double support2 = support * support;
     const std::size_t n = acc_.size();
     const std::size_t layers = cells_.layer_count(), per_layer = cells_.cells_per_layer();
-    const std::size_t width = width_, slabs = slabs_;
-    const bool third = cells_.layer_axis_periodic() && slabs > 1 && slabs % 2 == 1;
+    const std::size_t width = width_;
     if (lists_.size() < static_cast<std::size_t>(nthreads)) lists_.resize(nthreads);
     Fields* const P = part_.data();
     const double* X[D];
@@ -158,14 +159,14 @@ class Traversal final : public PairLoop, private SlabPlan {
       const PairConstants constants = constants_shared;
       NeighbourList& nb = lists_[omp_get_thread_num()];
       const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
-      for (int phase = 0; phase < (third ? 3 : 2); ++phase) {  // the same on every thread
-        if (phase > 0) {
+      // The slabs in the order of SlabPlan::order_slabs() (pair_isa.hpp; SlabPlan::each_slab
+      // written out: the pair terms vectorise in this form).
+      for (int stage = 0; stage < stages_; ++stage) {  // the same on every thread
+        if (stage > 0) {
 #pragma omp barrier
         }
         for (std::size_t part = omp_get_thread_num(); part + 1 < part_slab_.size(); part += team)
-        for (std::size_t slab = part_slab_[part]; slab < part_slab_[part + 1]; ++slab) {
-          const bool alone = third && slab == slabs - 1;  // next to slab 0 across the seam
-          if (phase == 2 ? !alone : (alone || slab % 2 != static_cast<std::size_t>(phase))) continue;
+        for (const std::uint32_t slab : slabs_of(part, stage)) {
           const auto slab_t0 = Clock::now();
           const std::size_t c_end = std::min(layers, (slab + 1) * width) * per_layer;
           for (std::size_t c = slab * width * per_layer; c < c_end; ++c) {

@@ -240,6 +240,36 @@ void require_case_error(F&& f, std::initializer_list<std::string> words) {
   }
 }
 
+// The Rhs of c against the oracle (tolerance: see the top).
+void check_against_the_oracle(const Cloud& c, const std::string& label) {
+  const int D = c.params.dimension;
+  StepLimits limits;
+  const std::vector<double> ydot = evaluate(c, 1, &limits);
+  const Reference ref = reference(c);
+  const std::size_t n = c.constants.mass.size();
+  StateLayout l{D, n, 0};
+  l.n_alpha = c.params.scheme.viscosity_switch ? n : 0;
+  const ConstStateView f(ydot.data(), l), v(c.y.data(), l);
+  Deviation dvel, drho, dene, dal;
+  bool dpos = true;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (int d = 0; d < D; ++d) {
+      dpos = dpos && f.x(i, d) == v.u(i, d);
+      dvel.add(f.u(i, d), ref.a[i][d]);
+    }
+    drho.add(f.rho(i), ref.drho[i]);
+    dene.add(f.e(i), ref.de[i]);
+    if (l.n_alpha) dal.add(f.alpha(i), ref.dalpha[i]);
+  }
+  BOOST_TEST(dpos, label << ": dr/dt != u");
+  BOOST_TEST(dvel.ok(), label << ": du/dt (9') off by " << dvel.diff << " of " << dvel.scale);
+  BOOST_TEST(drho.ok(), label << ": drho/dt (7') off by " << drho.diff << " of " << drho.scale);
+  BOOST_TEST(dene.ok(), label << ": dE/dt (8') off by " << dene.diff << " of " << dene.scale);
+  BOOST_TEST(dal.ok(), label << ": dalpha/dt off by " << dal.diff << " of " << dal.scale);
+  BOOST_TEST(std::abs(limits.force_dt - ref.limits.force_dt) <= tolerance * ref.limits.force_dt, label << ": (23)");
+  BOOST_TEST(std::abs(limits.signal_dt - ref.limits.signal_dt) <= tolerance * ref.limits.signal_dt, label << ": (24)");
+}
+
 SchemeOptions parts(bool adaptive, double conductivity, bool sw, bool balsara) {
   SchemeOptions s;
   s.adaptive_h = adaptive;
@@ -267,34 +297,35 @@ BOOST_AUTO_TEST_CASE(equals_the_oracle_for_every_part_kernel_and_dimension) {
           if (D == 3 && periodic && kernel == KernelKind::quintic_spline) continue;
           const std::size_t per_axis = D == 1 ? 40 : D == 2 ? 20 : 12;
           const Cloud c = cloud(D, per_axis, 17u + unsigned(s), periodic, kernel, schemes[s]);
-          StepLimits limits;
-          const std::vector<double> ydot = evaluate(c, 1, &limits);
-          const Reference ref = reference(c);
-          const std::size_t n = c.constants.mass.size();
-          StateLayout l{D, n, 0};
-          l.n_alpha = schemes[s].viscosity_switch ? n : 0;
-          const ConstStateView f(ydot.data(), l), v(c.y.data(), l);
-          Deviation dvel, drho, dene, dal;
-          bool dpos = true;
-          for (std::size_t i = 0; i < n; ++i) {
-            for (int d = 0; d < D; ++d) {
-              dpos = dpos && f.x(i, d) == v.u(i, d);
-              dvel.add(f.u(i, d), ref.a[i][d]);
-            }
-            drho.add(f.rho(i), ref.drho[i]);
-            dene.add(f.e(i), ref.de[i]);
-            if (l.n_alpha) dal.add(f.alpha(i), ref.dalpha[i]);
-          }
           const std::string label = std::to_string(D) + "D " + std::string(kernel_info(kernel).name) +
                                     (periodic ? " periodic" : " free") + " scheme " + std::to_string(s);
-          BOOST_TEST(dpos, label << ": dr/dt != u");
-          BOOST_TEST(dvel.ok(), label << ": du/dt (9') off by " << dvel.diff << " of " << dvel.scale);
-          BOOST_TEST(drho.ok(), label << ": drho/dt (7') off by " << drho.diff << " of " << drho.scale);
-          BOOST_TEST(dene.ok(), label << ": dE/dt (8') off by " << dene.diff << " of " << dene.scale);
-          BOOST_TEST(dal.ok(), label << ": dalpha/dt off by " << dal.diff << " of " << dal.scale);
-          BOOST_TEST(std::abs(limits.force_dt - ref.limits.force_dt) <= tolerance * ref.limits.force_dt, label << ": (23)");
-          BOOST_TEST(std::abs(limits.signal_dt - ref.limits.signal_dt) <= tolerance * ref.limits.signal_dt, label << ": (24)");
+          check_against_the_oracle(c, label);
         }
+}
+
+// A few particles of a far larger h than the rest (a gas's edge in vacuum: ρ 10⁻³ of the
+// others', h 10³ / 32 / 10 times theirs in 1D / 2D / 3D) find their pairs apart from the cell
+// traversal, whose cells then fit the others' h (ModernTraversal::largest_h): the Rhs still
+// equals the oracle, and 1 and 2 threads stay bitwise identical.
+BOOST_AUTO_TEST_CASE(particles_of_an_outlying_h_equal_the_oracle) {
+  for (int D = 1; D <= 3; ++D)
+    for (KernelKind kernel : {KernelKind::cubic_spline, KernelKind::quintic_spline}) {
+      const std::size_t per_axis = D == 1 ? 200 : D == 2 ? 24 : 10;
+      Cloud c = cloud(D, per_axis, 31u, false, kernel, parts(true, 1.0, true, true));
+      const std::size_t n = c.constants.mass.size();
+      StateLayout l{D, n, 0};
+      l.n_alpha = n;
+      const StateView v(c.y.data(), l);
+      for (const std::size_t i : {std::size_t{0}, n / 3, n / 2 + 1, n - 1}) v.rho(i) = 1e-3;
+      check_against_the_oracle(c, std::to_string(D) + "D " + std::string(kernel_info(kernel).name) + " outliers");
+    }
+  const std::size_t per_axis = 70;  // above the one-thread threshold
+  Cloud c = cloud(2, per_axis, 32u, false, KernelKind::quintic_spline, parts(true, 1.0, true, true));
+  StateLayout l{2, per_axis * per_axis, 0};
+  l.n_alpha = l.n;
+  const StateView v(c.y.data(), l);
+  for (std::size_t i = 0; i < l.n; i += 997) v.rho(i) = 1e-3;
+  BOOST_TEST(evaluate(c, 1) == evaluate(c, 2), "2D with outliers: 1 and 2 threads differ");
 }
 
 // Σ m du/dt = 0 and Σ m (u·du/dt + dE/dt) = 0 (no external force): every pair term is

@@ -31,11 +31,13 @@
 // energy. Each pass compacts a particle's half-stencil candidates into a neighbour list (SoA),
 // then one vectorisable loop over the list computes each pair's kernel factors F(r, h_i) and
 // F(r, h_j) once, i's sums and j's terms, and a scalar loop adds j's terms to j. The cell size
-// is the support of the state's largest h (h_max), so the Rhs depends on the state only; a
-// particle's candidates in a neighbour cell are compacted within support × max(h_i, the cell's
-// largest h), a superset of its pairs (the others have F = 0 on both sides: exact zeros, and
-// they are kept out of max μ). Compiled per kernel and instruction set (modern_loop_*.cpp), as
-// the paper's loop.
+// is the support of the state's largest h (h_max) — or, when a few particles have an h far above
+// the others' (a gas's edge in vacuum), of a smaller h_cell fixed by the histogram of h
+// (largest_h), those few finding their pairs in a pass of their own (outlier_pairs) — so the Rhs
+// depends on the state only; a particle's candidates in a neighbour cell are compacted within
+// support × max(h_i, the cell's largest h), a superset of its pairs (the others have F = 0 on
+// both sides: exact zeros, and they are kept out of max μ). Compiled per kernel and instruction
+// set (modern_loop_*.cpp), as the paper's loop.
 #pragma once
 #ifndef SPHARK_KERNEL_ISA
 #error "define SPHARK_KERNEL_ISA before including modern_traversal.hpp"
@@ -86,14 +88,17 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
     const int nthreads = n < 4096 ? 1 : threads > 0 ? threads : omp_get_max_threads();
     const auto t0 = Clock::now();
     h_max_ = largest_h(in, nthreads);
-    cells_.configure(params_.wraps, params_.domain_min, params_.domain_max, Kernel::support * h_max_);
+    cells_.configure(params_.wraps, params_.domain_min, params_.domain_max, Kernel::support * h_cell_);
     cells_.build(in.position, n, nthreads, /*store_coordinates=*/false);
     plan(cells_, nthreads);
     gather(in, nthreads);
+    set_aside_outliers();
     const auto t1 = Clock::now();
     traverse<1>(nthreads);
+    outlier_pairs<1>();
     between_passes(nthreads);
     traverse<2>(nthreads);
+    outlier_pairs<2>();
     const auto t2 = Clock::now();
     out.limits = scatter(in, out, nthreads);
     const auto t3 = Clock::now();
@@ -131,8 +136,16 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
     double de, mu_max;
   };
 
-  // The largest h of the state (the cell size is the support of it).
-  double largest_h(const PairInput& in, int nthreads) const {
+  // The largest h of the state, h_max_, and the h of the cell size, h_cell_ (the cells are
+  // support × h_cell_ wide). h_cell_ = h_max_, unless a few particles have an h far above the
+  // rest's — the edge of a gas expanding into vacuum: at a free end of Toro's Test 5 h_max was
+  // 200 times the median h, the cells as wide, and every particle's candidates as many (most
+  // of a 1D run's time). Then those few, the outliers (h > h_cell_), find their pairs apart
+  // (outlier_pairs) and h_cell_ is h_max / 2^b for the largest b with at most n/16 outliers
+  // and h_cell_ at least 4 × the median h's power-of-two bin (h_max/2^b_med). A histogram of
+  // b_i = ⌊log2(h_max/h_i)⌋ (integer counts: the same for any thread count) gives both. On a
+  // periodic grid, or without adaptive h, h_cell_ = h_max_.
+  double largest_h(const PairInput& in, int nthreads) {
     const std::size_t n = in.n;
     double h_max = 0.0;
     if (!params_.scheme.adaptive_h) {
@@ -144,7 +157,100 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
     }
     if (!(h_max > 0.0) || !std::isfinite(h_max))
       throw std::invalid_argument("modern scheme: the largest smoothing length is " + std::to_string(h_max));
+    h_cell_ = h_max;
+    if (Periodic || !params_.scheme.adaptive_h || n < 64) return h_max;
+    constexpr int bins = 32;
+    std::size_t count[bins] = {};
+    const double eta = params_.eta;
+#pragma omp parallel for num_threads(nthreads) reduction(+ : count[:bins]) schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      const double ratio = h_max / smoothing_length<D>(eta, in.mass[i], in.density[i]);  // ≥ 1
+      int e = 0;
+      std::frexp(ratio, &e);  // ratio ∈ [2^(e−1), 2^e): ⌊log2 ratio⌋ = e − 1
+      ++count[std::clamp(e - 1, 0, bins - 1)];
+    }
+    int b_med = 0;
+    for (std::size_t below = 0; b_med < bins; ++b_med) {  // bin of the median (from the largest h)
+      below += count[b_med];
+      if (2 * below >= n) break;
+    }
+    std::size_t above = 0;  // particles with h > h_max / 2^b
+    int b = 0;
+    for (int c = 1; c <= b_med - 2; ++c) {
+      above += count[c - 1];
+      if (16 * above > n) break;
+      b = c;
+    }
+    h_cell_ = std::ldexp(h_max, -b);
     return h_max;
+  }
+
+  // The outliers (h > h_cell_, see largest_h), in cell order: their coordinates kept in
+  // outlier_x_ and replaced in x_ by NaN, so that the cell traversal's compaction (r² < reach²,
+  // false for NaN) never pairs them; outlier_pairs() then adds all their pairs.
+  void set_aside_outliers() {
+    outliers_.clear();
+    for (auto& x : outlier_x_) x.clear();
+    if (!(h_max_ > h_cell_)) return;
+    const std::size_t n = h_.size();
+    for (std::size_t k = 0; k < n; ++k)
+      if (h_[k] > h_cell_) {
+        outliers_.push_back(static_cast<std::uint32_t>(k));
+        for (int d = 0; d < D; ++d) {
+          outlier_x_[d].push_back(x_[d][k]);
+          x_[d][k] = std::numeric_limits<double>::quiet_NaN();
+        }
+      }
+    for (auto& x : outlier_x_) x.resize(x.size() + 8, 0.0);  // readable past the last (compact())
+  }
+
+  // Pass Pass over the pairs of the outliers, after the cell traversal's, on one thread and in
+  // cell order (so the same for any thread count): each outlier's list is every particle within
+  // support × h_k in the cells its support overlaps (the others' h is below h_cell_, so the
+  // pair's reach is support × h_k) and the outliers after it within support × max(h_k, h_j),
+  // then the pass's own pair function, as for any particle's list.
+  template <int Pass>
+  void outlier_pairs() {
+    if (outliers_.empty()) return;
+    if (lists_.empty()) lists_.resize(1);
+    NeighbourList& nb = lists_[0];
+    const double* X[D];
+    for (int d = 0; d < D; ++d) X[d] = x_[d].data();
+    const std::size_t no = outliers_.size();
+    for (std::size_t o = 0; o < no; ++o) {
+      const std::uint32_t k = outliers_[o];
+      const double reach = Kernel::support * h_[k];
+      double xs[D];
+      std::array<double, D> lo, hi;
+      for (int d = 0; d < D; ++d) {
+        xs[d] = outlier_x_[d][o];
+        lo[d] = xs[d] - reach;
+        hi[d] = xs[d] + reach;
+      }
+      std::size_t candidates = no;
+      cells_.for_each_range_in_box(lo, hi, [&](std::uint32_t b, std::uint32_t e) { candidates += e - b; });
+      nb.reserve(candidates + lanes + 8);
+      double* ND[D];
+      for (int d = 0; d < D; ++d) ND[d] = nb.dx[d].data();
+      std::size_t m = 0;
+      cells_.for_each_range_in_box(lo, hi, [&](std::uint32_t b, std::uint32_t e) {
+        m = compact<D>(xs, X, b, e, reach * reach, m, nb.j.data(), nb.r2.data(), ND);
+      });
+      const double* OX[D];
+      for (int d = 0; d < D; ++d) OX[d] = outlier_x_[d].data();
+      for (std::size_t o2 = o + 1; o2 < no; ++o2) {
+        const double r = Kernel::support * std::max(h_[k], h_[outliers_[o2]]);
+        const std::size_t before = m;
+        m = compact<D>(xs, OX, o2, o2 + 1, r * r, m, nb.j.data(), nb.r2.data(), ND);
+        if (m > before) nb.j[before] = outliers_[o2];
+      }
+      pad(nb, m);
+      std::size_t* const NJ = nb.j.data();
+      const double* const NR2 = nb.r2.data();
+      const std::size_t m_padded = (m + lanes - 1) / lanes * lanes;
+      if constexpr (Pass == 1) pair1(k, NJ, NR2, ND, nb, m, m_padded);
+      else pair2(k, NJ, NR2, ND, nb, m, m_padded);
+    }
   }
 
   // Per-particle fields, coordinates (padded for the compaction) and cleared sums, in cell
@@ -285,13 +391,18 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
       const double reach = Kernel::support * std::max(hk, seg_h[s]);
       m = compact<D>(xs, X, s == 0 ? k + 1 : seg[s].begin, seg[s].end, reach * reach, m, nb.j.data(), nb.r2.data(), ND);
     }
-    const double pad = Kernel::support * h_max_;
+    pad(nb, m);
+    return m;
+  }
+
+  // A list of m pairs padded to the vector width with the padding record at support × h_max.
+  void pad(NeighbourList& nb, std::size_t m) const {
+    const double r = Kernel::support * h_max_;
     for (std::size_t t = m; t < (m + lanes - 1) / lanes * lanes; ++t) {
       nb.j[t] = f_.size() - 1;
-      nb.r2[t] = pad * pad;
-      for (int d = 0; d < D; ++d) ND[d][t] = 0.0;
+      nb.r2[t] = r * r;
+      for (int d = 0; d < D; ++d) nb.dx[d][t] = 0.0;
     }
-    return m;
   }
 
   // Pass 1 of particle k over its list: F(r, h_i), F(r, h_j), ∂W/∂h_i, ∂W/∂h_j once per pair.
@@ -524,7 +635,7 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
   static constexpr std::size_t lanes = D == 1 ? 1 : SPHARK_MODERN_LANES;
 
   PhysicsParameters params_;
-  double alpha_max_ = 1.0, beta_over_alpha_ = 2.0, conductivity_ = 0.0, h_max_ = 0.0;
+  double alpha_max_ = 1.0, beta_over_alpha_ = 2.0, conductivity_ = 0.0, h_max_ = 0.0, h_cell_ = 0.0;
   CellList<D> cells_;
   AlignedVector<Fields> f_;
   AlignedVector<Near> near_;
@@ -534,6 +645,8 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
   std::vector<double> h_;  // f_[k].h again, contiguous (the compaction radius of a segment)
   std::vector<double> drho_, divv_;
   std::vector<NeighbourList> lists_;  // per thread
+  std::vector<std::uint32_t> outliers_;  // set_aside_outliers()
+  std::array<std::vector<double>, D> outlier_x_;
 };
 
 template <int D, class Kernel>

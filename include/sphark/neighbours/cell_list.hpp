@@ -247,6 +247,32 @@ class CellList {
 
   static constexpr int max_segments = D == 1 ? 3 : (D == 2 ? 9 : 27);
 
+  // The particles of the cells that the box [lo, hi] overlaps (clamped to the grid), as ranges
+  // of cell-ordered particles: f(begin, end) once per row of cells along the fastest axis of the
+  // numbering, rows in order. Grids without periodic axes only (no images).
+  template <class F>
+  void for_each_range_in_box(const std::array<double, D>& lo, const std::array<double, D>& hi, F&& f) const {
+    for (int d = 0; d < D; ++d)
+      if (periodic_[d]) throw std::logic_error("CellList::for_each_range_in_box: periodic axis");
+    std::array<std::size_t, D> c0, c1, stride;  // per numbering axis a
+    std::size_t s = 1;
+    for (int a = 0; a < D; ++a) {
+      c0[a] = cell_coordinate(perm_[a], lo[perm_[a]]);
+      c1[a] = cell_coordinate(perm_[a], hi[perm_[a]]);
+      stride[a] = s;
+      s *= cells_[perm_[a]];
+    }
+    std::array<std::size_t, D> cc = c0;
+    for (;;) {
+      std::size_t first = 0;
+      for (int a = 0; a < D; ++a) first += cc[a] * stride[a];
+      f(start_[first], start_[first + (c1[0] - c0[0]) + 1]);
+      int a = 1;
+      while (a < D && ++cc[a] > c1[a]) cc[a] = c0[a], ++a;
+      if (a >= D) break;
+    }
+  }
+
  private:
   template <bool Half>
   int segments(std::size_t c, NeighbourSegment<D>* out) const {

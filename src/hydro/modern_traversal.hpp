@@ -147,18 +147,23 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
   // periodic grid, or without adaptive h, h_cell_ = h_max_.
   double largest_h(const PairInput& in, int nthreads) {
     const std::size_t n = in.n;
-    double h_max = 0.0;
+    double h_max = 0.0, h_min = std::numeric_limits<double>::infinity();
     if (!params_.scheme.adaptive_h) {
-      h_max = params_.h;
+      h_max = h_min = params_.h;
     } else {
       const double eta = params_.eta;
-#pragma omp parallel for num_threads(nthreads) reduction(max : h_max) schedule(static)
-      for (std::size_t i = 0; i < n; ++i) h_max = std::max(h_max, smoothing_length<D>(eta, in.mass[i], in.density[i]));
+#pragma omp parallel for num_threads(nthreads) reduction(max : h_max) reduction(min : h_min) schedule(static)
+      for (std::size_t i = 0; i < n; ++i) {
+        const double h = smoothing_length<D>(eta, in.mass[i], in.density[i]);
+        h_max = std::max(h_max, h);
+        h_min = std::min(h_min, h);
+      }
     }
     if (!(h_max > 0.0) || !std::isfinite(h_max))
       throw std::invalid_argument("modern scheme: the largest smoothing length is " + std::to_string(h_max));
     h_cell_ = h_max;
-    if (Periodic || !params_.scheme.adaptive_h || n < 64) return h_max;
+    // b_med ≤ ⌊log2(h_max/h_min)⌋ ≤ 2 below: no b > 0 qualifies, and the histogram is not made.
+    if (Periodic || !params_.scheme.adaptive_h || n < 64 || h_max < 8.0 * h_min) return h_max;
     constexpr int bins = 32;
     std::size_t count[bins] = {};
     const double eta = params_.eta;

@@ -365,6 +365,61 @@ BOOST_AUTO_TEST_CASE(slab_order_keeps_the_two_colour_sums_and_runs_no_neighbours
   BOOST_CHECK_GT(splits, 1000u);
 }
 
+// for_each_range_in_box (the modern scheme's search for particles of an outlying h): the ranges
+// it gives hold exactly the particles whose cell coordinates lie within the box's, each once,
+// for random boxes (inside, straddling and beyond the grid) in 1D, 2D and 3D; a periodic grid
+// is refused.
+template <int D>
+void compare_box(std::size_t n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<double> pos(n * D);
+  for (double& x : pos) x = u(rng);
+  std::array<bool, D> per{};
+  std::array<double, D> lo{}, hi{};
+  hi.fill(1.0);
+  CellList<D> cl;
+  cl.configure(per, lo, hi, 0.07);
+  cl.build(pos.data(), n);
+  const auto& order = cl.order();
+  for (int trial = 0; trial < 40; ++trial) {
+    std::array<double, D> blo, bhi;
+    for (int d = 0; d < D; ++d) {
+      const double c = 1.4 * u(rng) - 0.2, r = 0.3 * u(rng);
+      blo[d] = c - r;
+      bhi[d] = c + r;
+    }
+    std::vector<int> seen(n, 0);
+    std::uint32_t last_end = 0;
+    cl.for_each_range_in_box(blo, bhi, [&](std::uint32_t b, std::uint32_t e) {
+      BOOST_REQUIRE(b <= e && e <= n);
+      BOOST_REQUIRE(b >= last_end);  // ranges in cell order, disjoint
+      last_end = e;
+      for (std::uint32_t k = b; k < e; ++k) ++seen[order[k]];
+    });
+    for (std::size_t i = 0; i < n; ++i) {
+      bool inside = true;
+      for (int d = 0; d < D; ++d) {
+        const std::size_t c = cl.cell_coordinate(d, pos[i * D + d]);
+        inside = inside && c >= cl.cell_coordinate(d, blo[d]) && c <= cl.cell_coordinate(d, bhi[d]);
+      }
+      BOOST_REQUIRE_EQUAL(seen[i], inside ? 1 : 0);
+    }
+  }
+}
+
+BOOST_AUTO_TEST_CASE(box_ranges_hold_the_particles_of_the_cells_a_box_overlaps) {
+  compare_box<1>(300, 51);
+  compare_box<2>(800, 52);
+  compare_box<3>(1500, 53);
+  CellList<2> cl;
+  cl.configure({true, false}, {0.0, 0.0}, {1.0, 1.0}, 0.1);
+  const std::vector<double> pos = {0.5, 0.5};
+  cl.build(pos.data(), 1);
+  BOOST_CHECK_THROW(cl.for_each_range_in_box({0.0, 0.0}, {1.0, 1.0}, [](std::uint32_t, std::uint32_t) {}),
+                    std::logic_error);
+}
+
 BOOST_AUTO_TEST_CASE(too_short_periodic_axis_is_an_error) {
   CellList<1> cl;
   BOOST_CHECK_THROW(cl.configure({true}, {0.0}, {1.0}, 0.4), std::invalid_argument);

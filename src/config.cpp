@@ -249,6 +249,7 @@ const TableSchema sph_schema{"[sph]",
                                  {.name = "scheme", .type = Type::string},
                                  {.name = "smoothing_length", .type = Type::string},
                                  {.name = "conductivity", .type = Type::number, .lo = at_least(0.0), .hi = at_most(10.0)},
+                                 {.name = "conductivity_signal", .type = Type::string},
                                  {.name = "viscosity_switch", .type = Type::string},
                                  {.name = "alpha_min", .type = Type::number, .lo = at_least(0.0)},
                                  {.name = "balsara", .type = Type::boolean},
@@ -1141,11 +1142,14 @@ void read_eos(const Reader& r, const Scope& root, Scene& scene) {
 
 constexpr std::array scheme_names{Named<int>{"paper", 0}, Named<int>{"modern", 1}};
 constexpr std::array smoothing_names{Named<bool>{"constant", false}, Named<bool>{"adaptive", true}};
+constexpr std::array conductivity_signal_names{
+    Named<SchemeOptions::ConductivitySignal>{"price", SchemeOptions::ConductivitySignal::price},
+    Named<SchemeOptions::ConductivitySignal>{"gated", SchemeOptions::ConductivitySignal::gated}};
 constexpr std::array switch_names{Named<bool>{"none", false}, Named<bool>{"morris_monaghan", true}};
 
-// sph.scheme = "modern" sets every part (adaptive h, conductivity 1, the Morris–Monaghan switch,
-// Balsara) and the quintic spline; each part's own key (and sph.kernel), given beside it or
-// alone, wins.
+// sph.scheme = "modern" sets every part (adaptive h, conductivity 1 with the gated signal speed,
+// the Morris–Monaghan switch, Balsara) and the quintic spline; each part's own key (and
+// sph.kernel), given beside it or alone, wins.
 void read_sph(const Reader& r, const Scope& root, Scene& scene) {
   const Scope s = r.table(root, "sph");
   int scheme = 0;
@@ -1158,11 +1162,13 @@ void read_sph(const Reader& r, const Scope& root, Scene& scene) {
   if (scheme == 1) {
     o.adaptive_h = true;
     o.conductivity = 1.0;
+    o.conductivity_signal = SchemeOptions::ConductivitySignal::gated;
     o.viscosity_switch = true;
     o.balsara = true;
   }
   r.choice(s, "smoothing_length", smoothing_names, "smoothing length", o.adaptive_h);
   r.number(s, "conductivity", o.conductivity);
+  r.choice(s, "conductivity_signal", conductivity_signal_names, "conductivity signal speed", o.conductivity_signal);
   r.choice(s, "viscosity_switch", switch_names, "viscosity switch", o.viscosity_switch);
   r.number(s, "alpha_min", o.alpha_min);
   r.boolean(s, "balsara", o.balsara);
@@ -1172,8 +1178,12 @@ void read_sph(const Reader& r, const Scope& root, Scene& scene) {
 // set-up and the switch's state block are the paper scheme's), and what its parts need.
 void check_scheme(const Reader& r, const Scope& root, const Scene& scene) {
   const SchemeOptions& o = scene.scheme;
-  if (!o.modern()) return;
   const Scope s = r.table(root, "sph");
+  if (s.get("conductivity_signal") && !(o.conductivity > 0.0))
+    r.msg().fail(s.get("conductivity_signal"), s.path("conductivity_signal"),
+                 "sph.conductivity_signal has no effect without the conductivity (sph.conductivity = 0); set "
+                 "sph.conductivity > 0 or remove the key");
+  if (!o.modern()) return;
   const char* key = s.get("scheme") ? "scheme" : s.get("smoothing_length") ? "smoothing_length"
                     : s.get("conductivity")  ? "conductivity"
                     : s.get("viscosity_switch") ? "viscosity_switch"

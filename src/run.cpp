@@ -136,6 +136,7 @@ std::string physics_difference(const Scene& a, const InitialConditions& x, const
             p.viscosity.beta == q.viscosity.beta && p.viscosity.epsilon == q.viscosity.epsilon,
         "viscosity");
   check(p.scheme.adaptive_h == q.scheme.adaptive_h && p.scheme.conductivity == q.scheme.conductivity &&
+            p.scheme.conductivity_signal == q.scheme.conductivity_signal &&
             p.scheme.viscosity_switch == q.scheme.viscosity_switch && p.scheme.alpha_min == q.scheme.alpha_min &&
             p.scheme.decay == q.scheme.decay && p.scheme.balsara == q.scheme.balsara,
         "scheme (sph.scheme and its parts)");

@@ -187,7 +187,10 @@ Reference reference(const Cloud& c) {
       const double Ai = pr[i] / (omega[i] * v.rho(i) * v.rho(i)), Aj = pr[j] / (omega[j] * v.rho(j) * v.rho(j));
       for (int d = 0; d < D; ++d) ref.a[i][d] -= mj * (Ai * Fi + Aj * Fj + Pi * 0.5 * (Fi + Fj)) * dx[d];
       ref.de[i] += mj * Ai * Fi * ur + 0.5 * mj * Pi * 0.5 * (Fi + Fj) * ur;
-      const double vu = std::sqrt(std::abs(pr[i] - pr[j]) / rhobar);
+      // Gated: no conductivity where p and E differ in opposite signs (scene.hpp).
+      const bool gated = p.scheme.conductivity_signal == SchemeOptions::ConductivitySignal::gated;
+      const bool opposite = (pr[i] - pr[j]) * (v.e(i) - v.e(j)) <= 0.0;
+      const double vu = gated && opposite ? 0.0 : std::sqrt(std::abs(pr[i] - pr[j]) / rhobar);
       ref.de[i] += mj * p.scheme.conductivity * vu * (v.e(i) - v.e(j)) / rhobar * 0.5 * (Fi + Fj) * r;
     }
     if (p.scheme.viscosity_switch)
@@ -270,10 +273,11 @@ void check_against_the_oracle(const Cloud& c, const std::string& label) {
   BOOST_TEST(std::abs(limits.signal_dt - ref.limits.signal_dt) <= tolerance * ref.limits.signal_dt, label << ": (24)");
 }
 
-SchemeOptions parts(bool adaptive, double conductivity, bool sw, bool balsara) {
+SchemeOptions parts(bool adaptive, double conductivity, bool sw, bool balsara, bool gated = false) {
   SchemeOptions s;
   s.adaptive_h = adaptive;
   s.conductivity = conductivity;
+  if (gated) s.conductivity_signal = SchemeOptions::ConductivitySignal::gated;
   s.viscosity_switch = sw;
   s.balsara = balsara;
   return s;
@@ -286,7 +290,7 @@ BOOST_AUTO_TEST_SUITE(modern)
 BOOST_AUTO_TEST_CASE(equals_the_oracle_for_every_part_kernel_and_dimension) {
   const std::vector<SchemeOptions> schemes = {parts(true, 0.0, false, false), parts(false, 1.0, false, false),
                                               parts(false, 0.0, true, false), parts(false, 0.0, false, true),
-                                              parts(true, 1.0, true, true)};
+                                              parts(true, 1.0, true, true), parts(true, 1.0, true, true, true)};
   for (int D = 1; D <= 3; ++D)
     for (KernelKind kernel : {KernelKind::cubic_spline, KernelKind::quintic_spline, KernelKind::wendland_c4})
       for (bool periodic : {false, true})
@@ -335,7 +339,7 @@ BOOST_AUTO_TEST_CASE(conserves_momentum_and_energy) {
   for (int D = 1; D <= 3; ++D)
     for (bool periodic : {false, true}) {
       const std::size_t per_axis = D == 1 ? 200 : D == 2 ? 30 : 12;
-      const Cloud c = cloud(D, per_axis, 5u, periodic, KernelKind::cubic_spline, parts(true, 1.0, true, true));
+      const Cloud c = cloud(D, per_axis, 5u, periodic, KernelKind::cubic_spline, parts(true, 1.0, true, true, true));
       const std::vector<double> ydot = evaluate(c, 1);
       const std::size_t n = c.constants.mass.size();
       StateLayout l{D, n, 0};
@@ -363,7 +367,7 @@ BOOST_AUTO_TEST_CASE(conserves_momentum_and_energy) {
 // for; each particle's sums keep their order, so the result is bitwise that of one thread.
 BOOST_AUTO_TEST_CASE(one_and_two_threads_bitwise_identical) {
   for (int D = 2; D <= 3; ++D) {
-    const Cloud c = cloud(D, D == 2 ? 70 : 17, 9u, D == 2, KernelKind::quintic_spline, parts(true, 1.0, true, true));
+    const Cloud c = cloud(D, D == 2 ? 70 : 17, 9u, D == 2, KernelKind::quintic_spline, parts(true, 1.0, true, true, true));
     BOOST_TEST(evaluate(c, 1) == evaluate(c, 2), D << "D: 1 and 2 threads differ");
   }
 }
@@ -415,6 +419,13 @@ BOOST_AUTO_TEST_CASE(scheme_keys) {
   BOOST_TEST(m.scheme.viscosity_switch);
   BOOST_TEST(m.scheme.balsara);
   BOOST_TEST(m.scheme.conductivity == 0.5);  // a part's own key wins over the preset
+  BOOST_TEST((m.scheme.conductivity_signal == SchemeOptions::ConductivitySignal::gated));
+  const Scene mp = parse_scene(sod, "sod.toml", {"sph.scheme=\"modern\"", "sph.conductivity_signal=\"price\""});
+  BOOST_TEST((mp.scheme.conductivity_signal == SchemeOptions::ConductivitySignal::price));
+  require_case_error([&] { parse_scene(sod, "sod.toml", {"sph.conductivity_signal=\"gated\""}); },
+                     {"sph.conductivity_signal", "sph.conductivity = 0"});
+  require_case_error([&] { parse_scene(sod, "sod.toml", {"sph.scheme=\"modern\"", "sph.conductivity_signal=\"x\""}); },
+                     {"sph.conductivity_signal", "price", "gated"});
   BOOST_TEST((m.kernel == KernelKind::quintic_spline));
   const Scene mk = parse_scene(sod + "\n[sph]\nscheme = \"modern\"\nkernel = \"wendland_c4\"\n", "sod.toml", {});
   BOOST_TEST((mk.kernel == KernelKind::wendland_c4));

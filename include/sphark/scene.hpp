@@ -103,8 +103,14 @@ struct SchemeOptions {
   // (Springel & Hernquist 2002; Price 2012); false: the paper's constant h.
   bool adaptive_h = false;
   // Artificial conductivity in the energy equation (Price 2008), its coefficient α_u (0: none),
-  // with the signal speed v_u = sqrt(|p_i − p_j| / ρ̄_ij).
+  // with the signal speed v_u = sqrt(|p_i − p_j| / ρ̄_ij) ...
   double conductivity = 0.0;
+  // ... everywhere (price), or gated: only for the pairs whose pressure and energy differ in the
+  // same sign, (p_i − p_j)(E_i − E_j) > 0, where smoothing E evens p out; 0 for the others,
+  // where it would raise the pressure difference — a contact whose E is already as smooth as
+  // its ρ (docs/cases.md "Schemes").
+  enum class ConductivitySignal { price, gated };
+  ConductivitySignal conductivity_signal = ConductivitySignal::price;
   // Morris & Monaghan (1997) viscosity switch: α_i in the ODE state, dα_i/dt =
   // −(α_i − α_min) σ c_i / h_i + max(−∇·u_i, 0)(α_max − α_i), α_max = viscosity.alpha.
   bool viscosity_switch = false;

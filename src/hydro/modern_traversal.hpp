@@ -17,7 +17,11 @@
 //     β_ij = β α_ij / α (the ratio β/α of the case kept), α_i the switch's (else viscosity.alpha)
 //     and f_i the Balsara factor (else 1);
 //   * Price's (2008) artificial conductivity, coefficient α_u, signal speed
-//     v_u = sqrt(|p_i − p_j| / ρ̄_ij) — the last line of (8');
+//     v_u = sqrt(|p_i − p_j| / ρ̄_ij) — the last line of (8') — or, gated, v_u = 0 for a pair
+//     whose p and E differ in opposite signs, (p_i − p_j)(E_i − E_j) ≤ 0 (scene.hpp): at a
+//     contact whose E is as wide as its ρ, smoothing E further would raise |p_i − p_j|, and
+//     Price's signal speed, ∝ √ of the residual blip, would keep widening it for as long as
+//     the run lasts (Toro 5: width ∝ h^0.6, docs/validation.md);
 //   * the Morris & Monaghan (1997) switch: dα_i/dt = −(α_i − α_min) σ c_i/h_i
 //     + max(−∇·u_i, 0)(α_max − α_i), ∇·u_i = −(dρ_i/dt)/ρ_i, α_max = viscosity.alpha.
 // With constant h, Ω_i = 1 and h_i = h. Every term of a pair is written symmetrically in i ↔ j,
@@ -80,6 +84,7 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
     alpha_max_ = p.viscosity.enabled ? p.viscosity.alpha : 0.0;
     beta_over_alpha_ = p.viscosity.enabled && p.viscosity.alpha > 0.0 ? p.viscosity.beta / p.viscosity.alpha : 0.0;
     conductivity_ = s.conductivity;
+    gated_ = s.conductivity_signal == SchemeOptions::ConductivitySignal::gated;
   }
 
   void evaluate(const PairInput& in, PairOutput& out, int threads) override {
@@ -521,6 +526,7 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
     double* TM = nb.term[2].data();
     const Fields* P = f_.data();
     const double eps = params_.viscosity.epsilon, bor = beta_over_alpha_, au = conductivity_;
+    const bool gated = gated_;
     const double support2 = Kernel::support * Kernel::support;
     double a0 = 0.0, a1 = 0.0, a2 = 0.0, de = 0.0;
 #pragma omp simd SPHARK_MODERN_SIMDLEN reduction(+ : a0, a1, a2, de)
@@ -548,7 +554,8 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
       // (8'): the pressure work with each side's own kernel, half the viscous heating each,
       // the conductivity antisymmetric in E_i − E_j.
       const double heat = 0.5 * Pi * Fbar * vr;
-      const double vu = std::sqrt(std::abs(pi.p - pj.p) * inv_rhobar);
+      const double vu_price = std::sqrt(std::abs(pi.p - pj.p) * inv_rhobar);
+      const double vu = gated && !((pi.p - pj.p) * (pi.e - pj.e) > 0.0) ? 0.0 : vu_price;
       const double cond = au * vu * (pi.e - pj.e) * inv_rhobar * Fbar * r;
       const double mj = pj.m;
       a0 -= mj * G * NDX[0][t];
@@ -640,6 +647,7 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
   static constexpr std::size_t lanes = D == 1 ? 1 : SPHARK_MODERN_LANES;
 
   PhysicsParameters params_;
+  bool gated_ = false;
   double alpha_max_ = 1.0, beta_over_alpha_ = 2.0, conductivity_ = 0.0, h_max_ = 0.0, h_cell_ = 0.0;
   CellList<D> cells_;
   AlignedVector<Fields> f_;

@@ -82,6 +82,10 @@ def test_restart_refusals(tmp):
     p = run(case + ["--restart", "m.h5", "-o", "paper.h5"], 2, tmp)
     if "scheme" not in p.stderr:
         fail("paper scheme from a modern file: the message does not name the scheme: " + p.stderr)
+    # The preset's gated conductivity against Price's everywhere: another Rhs, refused alike.
+    p = run(case + MODERN + ["--set", 'sph.conductivity_signal="price"', "--restart", "m.h5", "-o", "price.h5"], 2, tmp)
+    if "scheme" not in p.stderr or os.path.exists(os.path.join(tmp, "price.h5")):
+        fail("Price's signal speed from a gated file: not refused by name, or an output written: " + p.stderr)
     shutil.copy(os.path.join(tmp, "m.h5"), os.path.join(tmp, "nan.h5"))
     with h5py.File(os.path.join(tmp, "nan.h5"), "r+") as f:
         g = f["snapshots"]

@@ -250,6 +250,7 @@ const TableSchema sph_schema{"[sph]",
                                  {.name = "smoothing_length", .type = Type::string},
                                  {.name = "conductivity", .type = Type::number, .lo = at_least(0.0), .hi = at_most(10.0)},
                                  {.name = "conductivity_signal", .type = Type::string},
+                                 {.name = "conductivity_threshold", .type = Type::number, .lo = at_least(0.0), .hi = at_most(0.1)},
                                  {.name = "viscosity_switch", .type = Type::string},
                                  {.name = "alpha_min", .type = Type::number, .lo = at_least(0.0)},
                                  {.name = "balsara", .type = Type::boolean},
@@ -1147,8 +1148,8 @@ constexpr std::array conductivity_signal_names{
     Named<SchemeOptions::ConductivitySignal>{"gated", SchemeOptions::ConductivitySignal::gated}};
 constexpr std::array switch_names{Named<bool>{"none", false}, Named<bool>{"morris_monaghan", true}};
 
-// sph.scheme = "modern" sets every part (adaptive h, conductivity 1 with the gated signal speed,
-// the Morris–Monaghan switch, Balsara) and the quintic spline; each part's own key (and
+// sph.scheme = "modern" sets every part (adaptive h, conductivity 1 with the gated signal speed
+// and the threshold 1e-3, the Morris–Monaghan switch, Balsara) and the quintic spline; each part's own key (and
 // sph.kernel), given beside it or alone, wins.
 void read_sph(const Reader& r, const Scope& root, Scene& scene) {
   const Scope s = r.table(root, "sph");
@@ -1163,12 +1164,14 @@ void read_sph(const Reader& r, const Scope& root, Scene& scene) {
     o.adaptive_h = true;
     o.conductivity = 1.0;
     o.conductivity_signal = SchemeOptions::ConductivitySignal::gated;
+    o.conductivity_threshold = 1e-3;
     o.viscosity_switch = true;
     o.balsara = true;
   }
   r.choice(s, "smoothing_length", smoothing_names, "smoothing length", o.adaptive_h);
   r.number(s, "conductivity", o.conductivity);
   r.choice(s, "conductivity_signal", conductivity_signal_names, "conductivity signal speed", o.conductivity_signal);
+  r.number(s, "conductivity_threshold", o.conductivity_threshold);
   r.choice(s, "viscosity_switch", switch_names, "viscosity switch", o.viscosity_switch);
   r.number(s, "alpha_min", o.alpha_min);
   r.boolean(s, "balsara", o.balsara);
@@ -1179,10 +1182,11 @@ void read_sph(const Reader& r, const Scope& root, Scene& scene) {
 void check_scheme(const Reader& r, const Scope& root, const Scene& scene) {
   const SchemeOptions& o = scene.scheme;
   const Scope s = r.table(root, "sph");
-  if (s.get("conductivity_signal") && !(o.conductivity > 0.0))
-    r.msg().fail(s.get("conductivity_signal"), s.path("conductivity_signal"),
-                 "sph.conductivity_signal has no effect without the conductivity (sph.conductivity = 0); set "
-                 "sph.conductivity > 0 or remove the key");
+  for (const char* k : {"conductivity_signal", "conductivity_threshold"})
+    if (s.get(k) && !(o.conductivity > 0.0))
+      r.msg().fail(s.get(k), s.path(k),
+                   "sph." + std::string(k) + " has no effect without the conductivity (sph.conductivity = 0); set "
+                   "sph.conductivity > 0 or remove the key");
   if (!o.modern()) return;
   const char* key = s.get("scheme") ? "scheme" : s.get("smoothing_length") ? "smoothing_length"
                     : s.get("conductivity")  ? "conductivity"

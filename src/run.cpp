@@ -137,6 +137,7 @@ std::string physics_difference(const Scene& a, const InitialConditions& x, const
         "viscosity");
   check(p.scheme.adaptive_h == q.scheme.adaptive_h && p.scheme.conductivity == q.scheme.conductivity &&
             p.scheme.conductivity_signal == q.scheme.conductivity_signal &&
+            p.scheme.conductivity_threshold == q.scheme.conductivity_threshold &&
             p.scheme.viscosity_switch == q.scheme.viscosity_switch && p.scheme.alpha_min == q.scheme.alpha_min &&
             p.scheme.decay == q.scheme.decay && p.scheme.balsara == q.scheme.balsara,
         "scheme (sph.scheme and its parts)");

@@ -190,7 +190,9 @@ Reference reference(const Cloud& c) {
       // Gated: no conductivity where p and E differ in opposite signs (scene.hpp).
       const bool gated = p.scheme.conductivity_signal == SchemeOptions::ConductivitySignal::gated;
       const bool opposite = (pr[i] - pr[j]) * (v.e(i) - v.e(j)) <= 0.0;
-      const double vu = gated && opposite ? 0.0 : std::sqrt(std::abs(pr[i] - pr[j]) / rhobar);
+      // The threshold: none for pairs whose pressures differ by at most θ of their mean.
+      const bool small = std::abs(pr[i] - pr[j]) <= p.scheme.conductivity_threshold * 0.5 * (pr[i] + pr[j]);
+      const double vu = (gated && opposite) || small ? 0.0 : std::sqrt(std::abs(pr[i] - pr[j]) / rhobar);
       ref.de[i] += mj * p.scheme.conductivity * vu * (v.e(i) - v.e(j)) / rhobar * 0.5 * (Fi + Fj) * r;
     }
     if (p.scheme.viscosity_switch)
@@ -273,11 +275,13 @@ void check_against_the_oracle(const Cloud& c, const std::string& label) {
   BOOST_TEST(std::abs(limits.signal_dt - ref.limits.signal_dt) <= tolerance * ref.limits.signal_dt, label << ": (24)");
 }
 
-SchemeOptions parts(bool adaptive, double conductivity, bool sw, bool balsara, bool gated = false) {
+SchemeOptions parts(bool adaptive, double conductivity, bool sw, bool balsara, bool gated = false,
+                    double threshold = 0.0) {
   SchemeOptions s;
   s.adaptive_h = adaptive;
   s.conductivity = conductivity;
   if (gated) s.conductivity_signal = SchemeOptions::ConductivitySignal::gated;
+  s.conductivity_threshold = threshold;
   s.viscosity_switch = sw;
   s.balsara = balsara;
   return s;
@@ -290,7 +294,9 @@ BOOST_AUTO_TEST_SUITE(modern)
 BOOST_AUTO_TEST_CASE(equals_the_oracle_for_every_part_kernel_and_dimension) {
   const std::vector<SchemeOptions> schemes = {parts(true, 0.0, false, false), parts(false, 1.0, false, false),
                                               parts(false, 0.0, true, false), parts(false, 0.0, false, true),
-                                              parts(true, 1.0, true, true), parts(true, 1.0, true, true, true)};
+                                              parts(true, 1.0, true, true), parts(true, 1.0, true, true, true),
+                                              parts(false, 1.0, false, false, false, 0.3),
+                                              parts(true, 1.0, true, true, true, 0.3)};
   for (int D = 1; D <= 3; ++D)
     for (KernelKind kernel : {KernelKind::cubic_spline, KernelKind::quintic_spline, KernelKind::wendland_c4})
       for (bool periodic : {false, true})
@@ -339,7 +345,7 @@ BOOST_AUTO_TEST_CASE(conserves_momentum_and_energy) {
   for (int D = 1; D <= 3; ++D)
     for (bool periodic : {false, true}) {
       const std::size_t per_axis = D == 1 ? 200 : D == 2 ? 30 : 12;
-      const Cloud c = cloud(D, per_axis, 5u, periodic, KernelKind::cubic_spline, parts(true, 1.0, true, true, true));
+      const Cloud c = cloud(D, per_axis, 5u, periodic, KernelKind::cubic_spline, parts(true, 1.0, true, true, true, 0.3));
       const std::vector<double> ydot = evaluate(c, 1);
       const std::size_t n = c.constants.mass.size();
       StateLayout l{D, n, 0};
@@ -367,7 +373,7 @@ BOOST_AUTO_TEST_CASE(conserves_momentum_and_energy) {
 // for; each particle's sums keep their order, so the result is bitwise that of one thread.
 BOOST_AUTO_TEST_CASE(one_and_two_threads_bitwise_identical) {
   for (int D = 2; D <= 3; ++D) {
-    const Cloud c = cloud(D, D == 2 ? 70 : 17, 9u, D == 2, KernelKind::quintic_spline, parts(true, 1.0, true, true, true));
+    const Cloud c = cloud(D, D == 2 ? 70 : 17, 9u, D == 2, KernelKind::quintic_spline, parts(true, 1.0, true, true, true, 0.3));
     BOOST_TEST(evaluate(c, 1) == evaluate(c, 2), D << "D: 1 and 2 threads differ");
   }
 }
@@ -420,10 +426,17 @@ BOOST_AUTO_TEST_CASE(scheme_keys) {
   BOOST_TEST(m.scheme.balsara);
   BOOST_TEST(m.scheme.conductivity == 0.5);  // a part's own key wins over the preset
   BOOST_TEST((m.scheme.conductivity_signal == SchemeOptions::ConductivitySignal::gated));
+  BOOST_TEST(m.scheme.conductivity_threshold == 1e-3);
+  BOOST_TEST(parse_scene(sod, "sod.toml", {"sph.scheme=\"modern\"", "sph.conductivity_threshold=0.01"})
+                 .scheme.conductivity_threshold == 0.01);  // a part's own key wins
   const Scene mp = parse_scene(sod, "sod.toml", {"sph.scheme=\"modern\"", "sph.conductivity_signal=\"price\""});
   BOOST_TEST((mp.scheme.conductivity_signal == SchemeOptions::ConductivitySignal::price));
   require_case_error([&] { parse_scene(sod, "sod.toml", {"sph.conductivity_signal=\"gated\""}); },
                      {"sph.conductivity_signal", "sph.conductivity = 0"});
+  require_case_error([&] { parse_scene(sod, "sod.toml", {"sph.conductivity_threshold=0.01"}); },
+                     {"sph.conductivity_threshold", "sph.conductivity = 0"});
+  require_case_error([&] { parse_scene(sod, "sod.toml", {"sph.scheme=\"modern\"", "sph.conductivity_threshold=0.5"}); },
+                     {"sph.conductivity_threshold"});
   require_case_error([&] { parse_scene(sod, "sod.toml", {"sph.scheme=\"modern\"", "sph.conductivity_signal=\"x\""}); },
                      {"sph.conductivity_signal", "price", "gated"});
   BOOST_TEST((m.kernel == KernelKind::quintic_spline));

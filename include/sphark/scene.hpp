@@ -111,6 +111,10 @@ struct SchemeOptions {
   // its ρ (docs/cases.md "Schemes").
   enum class ConductivitySignal { price, gated };
   ConductivitySignal conductivity_signal = ConductivitySignal::price;
+  // ... and, either way, 0 for the pairs whose pressures differ by at most this fraction θ of
+  // their mean, |p_i − p_j| ≤ θ (p_i + p_j)/2: a contact then stops widening once its residual
+  // pressure differences are that small (Price's v_u, ∝ √ of the blip, never stops).
+  double conductivity_threshold = 0.0;
   // Morris & Monaghan (1997) viscosity switch: α_i in the ODE state, dα_i/dt =
   // −(α_i − α_min) σ c_i / h_i + max(−∇·u_i, 0)(α_max − α_i), α_max = viscosity.alpha.
   bool viscosity_switch = false;

@@ -21,7 +21,10 @@
 //     whose p and E differ in opposite signs, (p_i − p_j)(E_i − E_j) ≤ 0 (scene.hpp): at a
 //     contact whose E is as wide as its ρ, smoothing E further would raise |p_i − p_j|, and
 //     Price's signal speed, ∝ √ of the residual blip, would keep widening it for as long as
-//     the run lasts (Toro 5: width ∝ h^0.6, docs/validation.md);
+//     the run lasts (Toro 5: width ∝ h^0.6, docs/validation.md); and, either way, v_u = 0 for a
+//     pair whose pressures differ by at most θ of their mean, |p_i − p_j| ≤ θ (p_i + p_j)/2
+//     (θ = sph.conductivity_threshold; 0: no threshold), which stops a contact's widening once
+//     its residual differences are that small;
 //   * the Morris & Monaghan (1997) switch: dα_i/dt = −(α_i − α_min) σ c_i/h_i
 //     + max(−∇·u_i, 0)(α_max − α_i), ∇·u_i = −(dρ_i/dt)/ρ_i, α_max = viscosity.alpha.
 // With constant h, Ω_i = 1 and h_i = h. Every term of a pair is written symmetrically in i ↔ j,
@@ -85,6 +88,7 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
     beta_over_alpha_ = p.viscosity.enabled && p.viscosity.alpha > 0.0 ? p.viscosity.beta / p.viscosity.alpha : 0.0;
     conductivity_ = s.conductivity;
     gated_ = s.conductivity_signal == SchemeOptions::ConductivitySignal::gated;
+    half_threshold_ = 0.5 * s.conductivity_threshold;
   }
 
   void evaluate(const PairInput& in, PairOutput& out, int threads) override {
@@ -527,6 +531,7 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
     const Fields* P = f_.data();
     const double eps = params_.viscosity.epsilon, bor = beta_over_alpha_, au = conductivity_;
     const bool gated = gated_;
+    const double theta = half_threshold_;  // θ/2: |Δp| ≤ θ/2 (p_i + p_j)
     const double support2 = Kernel::support * Kernel::support;
     double a0 = 0.0, a1 = 0.0, a2 = 0.0, de = 0.0;
 #pragma omp simd SPHARK_MODERN_SIMDLEN reduction(+ : a0, a1, a2, de)
@@ -555,7 +560,9 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
       // the conductivity antisymmetric in E_i − E_j.
       const double heat = 0.5 * Pi * Fbar * vr;
       const double vu_price = std::sqrt(std::abs(pi.p - pj.p) * inv_rhobar);
-      const double vu = gated && !((pi.p - pj.p) * (pi.e - pj.e) > 0.0) ? 0.0 : vu_price;
+      const bool off = (gated && !((pi.p - pj.p) * (pi.e - pj.e) > 0.0)) ||
+                       std::abs(pi.p - pj.p) <= theta * (pi.p + pj.p);
+      const double vu = off ? 0.0 : vu_price;
       const double cond = au * vu * (pi.e - pj.e) * inv_rhobar * Fbar * r;
       const double mj = pj.m;
       a0 -= mj * G * NDX[0][t];
@@ -648,6 +655,7 @@ class ModernTraversal final : public PairLoop, private SlabPlan {
 
   PhysicsParameters params_;
   bool gated_ = false;
+  double half_threshold_ = 0.0;
   double alpha_max_ = 1.0, beta_over_alpha_ = 2.0, conductivity_ = 0.0, h_max_ = 0.0, h_cell_ = 0.0;
   CellList<D> cells_;
   AlignedVector<Fields> f_;

@@ -86,6 +86,9 @@ def test_restart_refusals(tmp):
     p = run(case + MODERN + ["--set", 'sph.conductivity_signal="price"', "--restart", "m.h5", "-o", "price.h5"], 2, tmp)
     if "scheme" not in p.stderr or os.path.exists(os.path.join(tmp, "price.h5")):
         fail("Price's signal speed from a gated file: not refused by name, or an output written: " + p.stderr)
+    p = run(case + MODERN + ["--set", "sph.conductivity_threshold=0", "--restart", "m.h5", "-o", "theta.h5"], 2, tmp)
+    if "scheme" not in p.stderr or os.path.exists(os.path.join(tmp, "theta.h5")):
+        fail("another conductivity threshold: not refused by name, or an output written: " + p.stderr)
     shutil.copy(os.path.join(tmp, "m.h5"), os.path.join(tmp, "nan.h5"))
     with h5py.File(os.path.join(tmp, "nan.h5"), "r+") as f:
         g = f["snapshots"]

@@ -1149,8 +1149,8 @@ constexpr std::array conductivity_signal_names{
 constexpr std::array switch_names{Named<bool>{"none", false}, Named<bool>{"morris_monaghan", true}};
 
 // sph.scheme = "modern" sets every part (adaptive h, conductivity 1 with the gated signal speed
-// and the threshold 1e-3, the Morris–Monaghan switch, Balsara) and the quintic spline; each part's own key (and
-// sph.kernel), given beside it or alone, wins.
+// and the threshold 1e-3, the Morris–Monaghan switch, Balsara) and the quintic spline; each
+// part's own key (and sph.kernel), given beside it or alone, wins.
 void read_sph(const Reader& r, const Scope& root, Scene& scene) {
   const Scope s = r.table(root, "sph");
   int scheme = 0;

@@ -1,5 +1,5 @@
 # Tests that drive the built `sphark` command, the installed package and ParaView (issue 7).
-# Labels: "cli" (command line: bad inputs, overwrite, unwritable output, SIGKILL, restart,
+# Labels: "cli" (command line: bad inputs, overwrite, unwritable output, SIGKILL, SIGTERM/SIGINT, restart,
 # blow-ups, logs), "mpi" (the command under mpirun), "install" (cmake --install + the C++ and C consumers), "paraview"
 # (pvpython offscreen). All run by default; `ctest -L unit` runs the unit tests only.
 if(NOT SPHARK_BUILD_TESTS)
@@ -18,7 +18,7 @@ function(sphark_cli_tests script prefix timeout)
   endforeach()
 endfunction()
 
-sphark_cli_tests(cli_tests.py cli 300 bad_inputs overwrite unwritable_output sigkill restart_rk2 restart_arkode_fixed
+sphark_cli_tests(cli_tests.py cli 300 bad_inputs overwrite unwritable_output sigkill interrupt restart_rk2 restart_arkode_fixed
                  restart_arkode_adaptive blowup_rk2 blowup_arkode logs plot_profiles)
 
 # How the output files are created (issue 15): full disk, -f, concurrent runs, exclusive

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <iomanip>
 #include <ostream>
@@ -64,6 +66,13 @@ std::string format_duration(double s) {
 
 // The observers of `sphark run`: snapshots at the output times (and at the start), a
 // diagnostics row and the wall check after every step, the verbose line and the progress line.
+// Thrown by the observers when RunOptions::interrupt asks the run to stop; before_first_step:
+// nothing of this run has been written yet.
+struct Interrupted {
+  int signal;
+  bool before_first_step;
+};
+
 class RunObservers final : public Observer {
  public:
   // out: the one file, every rank's writer in a decomposed run (each writes its rows).
@@ -72,7 +81,14 @@ class RunObservers final : public Observer {
       : out_(out), opt_(opt), summary_(summary), log_(log), wall0_(wall0), last_progress_(Clock::now()) {}
 
   void at_start(const Simulation& sim) override {
+    if (const int sig = interrupt_requested(sim)) throw Interrupted{sig, true};
     if (sim.scene().output.initial_snapshot) snapshot(sim);
+  }
+
+  // RunOptions::interrupt, the largest over the ranks (collective when decomposed).
+  int interrupt_requested(const Simulation& sim) const {
+    const int local = opt_.interrupt ? opt_.interrupt->load(std::memory_order_relaxed) : 0;
+    return sim.communicator().size() > 1 ? static_cast<int>(sim.communicator().max(static_cast<double>(local))) : local;
   }
 
   // The state as one snapshot; a decomposed run's written by every rank, each its rows in the
@@ -107,6 +123,8 @@ class RunObservers final : public Observer {
             << "  dt = " << std::setprecision(3) << sim.integrator().last_step() << "  n = " << summary_.particles
             << "  left ~" << format_duration(frac > 0 ? elapsed * (1 - frac) / frac : 0.0) << "    " << std::flush;
     }
+    // A stop request is honoured between steps: the state is then a complete step's.
+    if (const int sig = interrupt_requested(sim)) throw Interrupted{sig, false};
   }
 
   void at_output(const Simulation& sim, std::size_t) override { snapshot(sim); }
@@ -602,11 +620,19 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
   summary.has_walls = has_walls(scene);
   RunObservers observers(&*out, opt, summary, log, wall0);
   sim.add_observer(observers);
-  if (auto failure = sim.run()) {
-    summary.failed = true;
-    summary.error = *failure;
-    // Keep the state the failing step started from (the last accepted one), as a last snapshot.
-    observers.snapshot(sim);
+  bool stop_snapshot = false;  // interrupted, and the state written
+  try {
+    if (auto failure = sim.run()) {
+      summary.failed = true;
+      summary.error = *failure;
+      // Keep the state the failing step started from (the last accepted one), as a last snapshot.
+      observers.snapshot(sim);
+    }
+  } catch (const Interrupted& stop) {
+    summary.interrupted = stop.signal;
+    // The state the last step reached, as the last snapshot: a restart point.
+    if (!stop.before_first_step) observers.snapshot(sim);
+    stop_snapshot = !stop.before_first_step;
   }
   if (log && opt.progress) *log << "\r" << std::string(100, ' ') << "\r";
   parallel::on_every_rank(comm, [&] {
@@ -629,10 +655,24 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
       many ? sim.communicator().max(peak / double(std::max<std::size_t>(system.particle_count(), 1))) : 0.0;
   // --quiet silences progress and the summary, never an error.
   if (!log && opt.log && root && summary.failed) *opt.log << "sphark: FAILED: " << summary.error << "\n";
+  // What an interrupted run kept, and how to go on: with --quiet too (it asked for no summary,
+  // but the run did not do what the command said).
+  if (opt.log && root && summary.interrupted) {
+    const char* name = summary.interrupted < NSIG ? sigabbrev_np(summary.interrupted) : nullptr;
+    *opt.log << "sphark: interrupted" << (name ? std::string(" (SIG") + name + ")" : std::string()) << " at t = "
+             << std::setprecision(10) << summary.end_time << ", step " << sim.step() << ": ";
+    if (!stop_snapshot)
+      *opt.log << "before the first step; nothing written\n";
+    else
+      *opt.log << summary.output << " ends with that state (snapshot " << summary.snapshots - 1
+               << "); continue with: sphark run CASE --restart " << summary.output << " -o NEW.h5\n";
+  }
   if (log) {
     double dp = 0.0;  // the largest change of a momentum component
     for (int d = 0; d < 3; ++d) dp = std::max(dp, std::abs(summary.final.momentum[d] - summary.initial.momentum[d]));
-    *log << "sphark: " << (summary.failed ? "FAILED: " + summary.error + "\n        " : "done: ") << summary.counters.steps
+    *log << "sphark: "
+         << (summary.failed ? "FAILED: " + summary.error + "\n        " : summary.interrupted ? "stopped: " : "done: ")
+         << summary.counters.steps
          << " steps, " << summary.counters.rhs_evaluations << " Rhs evaluations, " << std::setprecision(3)
          << summary.wall_seconds << " s wall; mass error "
          << std::abs(summary.final.mass - summary.initial.mass) / summary.initial.mass << ", momentum change " << dp

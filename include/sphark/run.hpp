@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <atomic>
 #include <iosfwd>
 #include <optional>
 #include <span>
@@ -42,13 +43,21 @@ struct RunOptions {
   // (domain decomposition, issue 13): run() refuses it with std::invalid_argument, before it
   // touches any file.
   parallel::Communicator communicator;
+  // A request to stop: the number of a signal, or any nonzero int, stored by the caller — the
+  // CLI's handlers of SIGINT, SIGTERM, SIGHUP and SIGXCPU (docs/restart-and-failures.md
+  // "Interrupted runs"). run() looks at it after every step (on several ranks: every rank at
+  // the same step, a collective maximum, so one rank's request stops all); once it is nonzero
+  // it writes the state that step reached as a last snapshot (a restart point) and returns,
+  // summary.interrupted = the value. A request before the first step writes nothing new.
+  // nullptr: runs are never interrupted.
+  const std::atomic<int>* interrupt = nullptr;
 };
 
 struct RunSummary {
   std::string output;          // the HDF5 file written
   std::size_t particles = 0;
   double spacing = 0.0, h = 0.0;
-  double end_time = 0.0;       // reached (== scene end time unless failed)
+  double end_time = 0.0;       // reached (== scene end time unless failed or interrupted)
   IntegratorCounters counters;
   double wall_seconds = 0.0;
   // Snapshots written, and the time in them (on several ranks: the exchange into key blocks and
@@ -60,6 +69,7 @@ struct RunSummary {
   long start_step = 0;         // 0, or the step of the restart snapshot
   bool failed = false;
   std::string error;           // time, step, particle and reason when failed
+  int interrupted = 0;         // the value of RunOptions::interrupt that stopped the run; 0: not stopped
   // Scenes with walls (monaghan or morris sides): gas particles beyond a wall line, checked
   // after every step — the largest count at one step, and the sum over all steps.
   bool has_walls = false;
@@ -89,6 +99,9 @@ enum ExitStatus : int {
   exit_run_failed = 1,  // the integration stopped: non-physical state or SUNDIALS failure
   exit_bad_input = 2,   // bad command line or case file; no output written
   exit_io_error = 3,    // output cannot be written
+  // 4: an error no check anticipated (the CLI's last resort). A run stopped by signal S
+  // (RunOptions::interrupt) exits with 128 + S, as a shell reports a process killed by S.
+  exit_interrupted_base = 128,
 };
 
 }  // namespace sphark

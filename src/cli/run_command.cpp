@@ -2,6 +2,8 @@
 #include <sched.h>
 #include <unistd.h>
 
+#include <atomic>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -13,6 +15,29 @@
 
 namespace sphark::cli {
 namespace {
+
+// The stop request of a run (RunOptions::interrupt): the last of SIGINT, SIGTERM, SIGHUP,
+// SIGXCPU received. The run stops after its current step and keeps that state as a snapshot
+// (docs/restart-and-failures.md "Interrupted runs"). Each handler runs once: a second signal
+// of the same kind has its default action — a second Ctrl-C kills at once.
+std::atomic<int> interrupt_request{0};
+static_assert(std::atomic<int>::is_always_lock_free, "stored from a signal handler");
+extern "C" void request_stop(int sig) { interrupt_request.store(sig, std::memory_order_relaxed); }
+
+constexpr int stop_signals[] = {SIGINT, SIGTERM, SIGHUP, SIGXCPU};
+
+void handle_stop_signals() {
+  struct sigaction sa {};
+  sa.sa_handler = request_stop;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESETHAND | SA_RESTART;  // once; system calls resume (HDF5's writes)
+  for (const int sig : stop_signals) {
+    struct sigaction old {};
+    // A signal the parent set to be ignored (nohup's SIGHUP, a background job's SIGINT) stays ignored.
+    if (sigaction(sig, nullptr, &old) == 0 && old.sa_handler == SIG_IGN) continue;
+    sigaction(sig, &sa, nullptr);
+  }
+}
 
 int run_command(const std::string& case_path, const std::vector<std::string>& sets, const std::string& output,
                 bool force, int threads, bool quiet, bool verbose, const std::string& restart,
@@ -51,8 +76,11 @@ int run_command(const std::string& case_path, const std::vector<std::string>& se
     std::cerr << "sphark: warning: --threads " << threads << ", but mpirun lets this rank run on " << CPU_COUNT(&cpus)
               << " CPU(s) only: the threads share them. Give the rank its cores: mpirun --map-by slot:PE=" << threads
               << " (or --bind-to none)\n";
+  handle_stop_signals();
+  opt.interrupt = &interrupt_request;
   try {
     const auto summary = ::sphark::run(scene, opt);
+    if (summary.interrupted) return ::sphark::exit_interrupted_base + summary.interrupted;
     return summary.failed ? ::sphark::exit_run_failed : ::sphark::exit_ok;
   } catch (const ::sphark::CaseError& e) {
     if (say) std::cerr << "sphark: " << e.what() << "\n";

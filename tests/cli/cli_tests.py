@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """Tests of the `sphark run` command as a user meets it (issue 7): bad case files, existing
-and unwritable outputs, a run killed with SIGKILL, restart, blow-ups, logs.
+and unwritable outputs, a run killed with SIGKILL, a run stopped by SIGTERM or SIGINT, restart,
+blow-ups, logs.
 
     cli_tests.py SPHARK_EXE SOURCE_DIR TEST_NAME
 
@@ -348,6 +349,73 @@ def test_sigkill(tmp):
     print("killed with %d snapshots listed in the .xmf (%d in the file, at most %d writable; pipe %d bytes), "
           "last at t = %g step %d; %d diagnostics rows" %
           (len(grids), len(snaps), most_written, capacity, snaps[-1][0], snaps[-1][1], k))
+
+
+def interrupted_run(tmp, out, sig, steps_first):
+    """`sphark run CASE -v -o OUT` (to t = 10, far beyond where it is stopped) sent SIG once its
+    stderr has shown steps_first step lines. No clock: after the signal the run ends its step
+    and stops; it cannot run away meanwhile, for its stderr, read here line by line, is a pipe.
+    Returns (exit status, the last step line's t before the message, stderr lines)."""
+    p = subprocess.Popen([SPHARK, "run", CASE, "-v", "-o", out] + SMALL + ["--set", "output.times=[10.0]"], cwd=tmp,
+                         stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    lines, steps, last_t = [], 0, None
+    for line in p.stderr:
+        lines.append(line)
+        if is_step_line(line):
+            steps += 1
+            last_t = float(line.split()[4])
+            if steps == steps_first:
+                p.send_signal(sig)
+    p.wait()
+    p.stderr.close()
+    return p.returncode, last_t, lines
+
+
+def test_interrupt(tmp):
+    """SIGTERM (a batch system's time limit) or SIGINT (Ctrl-C) stops a run after its current
+    step with exit 128 + the signal: the state that step reached is the file's last snapshot,
+    the message says so and how to go on, no lock or temporary is left, and the run continued
+    from it with --restart ends bitwise where the uninterrupted run ends (rk2)."""
+    for sig, name, steps_first in [(signal.SIGINT, "SIGINT", 5), (signal.SIGTERM, "SIGTERM", 40)]:
+        out = os.path.join(tmp, "stopped_%s.h5" % name)
+        code, last_t, lines = interrupted_run(tmp, out, sig, steps_first)
+        err = "".join(lines)
+        if code != 128 + sig:
+            fail("%s: exit %s, expected %d: %s" % (name, code, 128 + sig, err[-2000:]))
+        message = [l for l in lines if l.startswith("sphark: interrupted")]
+        if len(message) != 1 or "(%s)" % name not in message[0] or "--restart " + out not in message[0]:
+            fail("%s: expected one line 'sphark: interrupted (%s) ... --restart %s': %s" % (name, name, out, err[-2000:]))
+        snaps = snapshots(out)
+        times = [t for t, _, _ in snaps]
+        # The last step line printed is that of the step after which the request was seen
+        # (printed with 6 digits).
+        if len(times) != 2 or times[0] != 0.0 or last_t is None or abs(times[1] - last_t) > 1e-5 * last_t:
+            fail("%s: snapshot times %s, expected [0, the last step's t = %s]" % (name, times, last_t))
+        if snaps[-1][1] < steps_first:
+            fail("%s: the last snapshot is of step %d, the signal came after step %d" % (name, snaps[-1][1], steps_first))
+        if len(xmf_grids(out[:-3] + ".xmf")) != 2:
+            fail("%s: the .xmf does not list both snapshots" % name)
+        left = sorted(f for f in os.listdir(tmp) if f.startswith(os.path.basename(out)[:-3]))
+        if left != [os.path.basename(out), os.path.basename(out)[:-3] + ".xmf"]:
+            fail("%s: files left beside the output: %s" % (name, left))
+        print("%s after step %d: exit %d, %s" % (name, steps_first, code, message[0].strip() if message else "?"))
+    # Continued from the SIGTERM one's last snapshot to t_end, against a run that never stopped.
+    t_stop = times[-1]
+    t_end = "output.times=[%.3f]" % (t_stop + 0.02)
+    code, _, err = run([CASE, "-q", "-o", "full.h5"] + SMALL + ["--set", t_end], tmp)
+    if code != 0:
+        fail("uninterrupted run: exit %d: %s" % (code, err))
+    code, _, err = run([CASE, "-q", "-o", "resumed.h5", "--restart", out] + SMALL + ["--set", t_end], tmp)
+    if code != 0:
+        fail("run resumed from the interrupted one: exit %d: %s" % (code, err))
+    full, resumed = snapshots(os.path.join(tmp, "full.h5"))[-1], snapshots(os.path.join(tmp, "resumed.h5"))[-1]
+    if full[0] != resumed[0] or full[1] != resumed[1]:
+        fail("resumed run ends at t = %g step %d, the uninterrupted one at t = %g step %d" %
+             (resumed[0], resumed[1], full[0], full[1]))
+    for k in FIELDS:
+        if full[2][k].tobytes() != resumed[2][k].tobytes():
+            fail("resumed run: %s differs from the uninterrupted run at t = %g" % (k, full[0]))
+    print("stopped at t = %.6g and resumed: t = %g, step %d, bitwise the uninterrupted run's" % (t_stop, full[0], full[1]))
 
 
 def restart_test(tmp, sets, bitwise):

@@ -85,11 +85,11 @@ endif()
 # The command under mpirun (issue 13): `mpirun -np 1` bitwise the plain run for every integrator
 # (and through inflow/outflow's changes of the particle set); decomposed on 2, 3 and 4 ranks
 # bitwise the plain run (rk2, ARKODE fixed) or within the tolerance (adaptive, CVODE); a failure
-# on one rank stops all; what is not decomposed is refused cleanly. Label "mpi"; only when built
+# on one rank stops all, and so does a SIGTERM to one rank; what is not decomposed is refused cleanly. Label "mpi"; only when built
 # with MPI. Each test starts its own mpirun (as root, oversubscribed).
 if(SPHARK_HAVE_MPI)
   set(_cli_mpi_tests refused_np2 output_np3 failure_np3 decomposed_shock_tube_2d_adaptive restart_across_rank_counts
-      rank_killed)
+      rank_killed rank_interrupted)
   foreach(m rk2 arkode_fixed arkode_adaptive cvode)
     list(APPEND _cli_mpi_tests bitwise_shock_tube_2d_${m} bitwise_channel_subsonic_2d_${m})
   endforeach()

@@ -402,6 +402,58 @@ def test_rank_killed(tmp):
           % (listed, p.returncode, len(snaps), snaps[-1][0]))
 
 
+def test_rank_interrupted(tmp):
+    # Rank 1 of 2 sent SIGTERM (a signal to one rank only) in the middle of a run: both ranks
+    # stop after the same step (the stop request is a collective maximum), the file ends with
+    # that state as a snapshot beside the complete ones before it, rank 0 says so once, and each
+    # rank exits 143 (mpirun then reports a failure of its own).
+    out = os.path.join(tmp, "stopped.h5")
+    xmf = out[:-3] + ".xmf"
+    times = "[" + ",".join("%.2f" % (0.01 * k) for k in range(1, 5001)) + "]"
+    cmd = [mpirun(), "--oversubscribe", "--bind-to", "none", "-np", "2", SPHARK, "run",
+           os.path.join(SRC, "cases", "shock_tube_2d.toml"), "--threads", "1", "-q", "-o", out,
+           "--set", "particles.count=3000", "--set", "output.times=" + times]
+    p = subprocess.Popen(cmd, cwd=tmp, env=MPI_ENV, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    listed, waited = 0, 0.0
+    while listed < 3 and p.poll() is None and waited < 120:
+        time.sleep(0.05)
+        waited += 0.05
+        if os.path.exists(xmf):
+            listed = len(base.xmf_grids(xmf))
+    if p.poll() is not None or listed < 3:
+        fail("the run ended (exit %s) or listed %d snapshots in %g s before the signal" % (p.poll(), listed, waited))
+        p.kill()
+        return
+    victim = rank_pid(p.pid, 1)
+    if victim is None:
+        p.kill()
+        fail("rank 1 of mpirun %d not found" % p.pid)
+        return
+    os.kill(victim, signal.SIGTERM)
+    try:
+        _, err = p.communicate(timeout=60)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        fail("rank 1 sent SIGTERM: the job did not end within 60 s")
+        return
+    if p.returncode == 0:
+        fail("rank 1 sent SIGTERM: mpirun exit 0")
+    said = [l for l in err.splitlines() if l.startswith("sphark: interrupted (SIGTERM)")]
+    if len(said) != 1 or "--restart " + out not in said[0]:
+        fail("expected one line 'sphark: interrupted (SIGTERM) ... --restart %s' (rank 0's): %s" % (out, err[-2000:]))
+    snaps = base.snapshots(out)
+    n = len(snaps[0][2]["density"]) if snaps else 0
+    for k, (t, step, d) in enumerate(snaps[:-1]):
+        if abs(t - 0.01 * k) > 1e-12 or len(d["density"]) != n or not np.all(np.isfinite(d["density"])):
+            fail("snapshot %d: t = %g, %d particles" % (k, t, len(d["density"])))
+    t_last = snaps[-1][0] if snaps else -1.0
+    if len(snaps) < listed or not (snaps[-2][0] < t_last < snaps[-2][0] + 0.01) or len(snaps[-1][2]["density"]) != n:
+        fail("the last snapshot (t = %g) is not the stopped state after t = %g" % (t_last, snaps[-2][0] if len(snaps) > 1 else -1))
+    if len(base.xmf_grids(xmf)) != len(snaps):
+        fail("the .xmf lists %d snapshots, the file has %d" % (len(base.xmf_grids(xmf)), len(snaps)))
+    print("rank 1 sent SIGTERM after %d snapshots listed: mpirun exit %d; %s" % (listed, p.returncode, said[0] if said else "?"))
+
+
 def test_output_np3(tmp):
     # The one file written by every rank (parallel HDF5): its refusals are every rank's, with one
     # message each (exit 3), and what was there stays as it was; at the size limit the file

@@ -80,6 +80,10 @@ std::optional<std::string> read_in_child(const std::string& path_words, std::uin
     // A crash is the child's own: the handlers the process may have (a test framework's, a
     // sanitizer's) are not run, the parent sees the signal.
     for (const int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) ::signal(sig, SIG_DFL);
+    // Nor is a stop request (the CLI's handlers, run_command.cpp): Ctrl-C ends a read that
+    // libhdf5 may loop in at once, and the parent says it was interrupted. Ignored stays ignored.
+    for (const int sig : {SIGINT, SIGTERM, SIGHUP, SIGXCPU})
+      if (struct sigaction old {}; ::sigaction(sig, nullptr, &old) == 0 && old.sa_handler != SIG_IGN) ::signal(sig, SIG_DFL);
     try {
       read();
     } catch (const std::bad_alloc&) {

@@ -18,7 +18,7 @@ function(sphark_cli_tests script prefix timeout)
   endforeach()
 endfunction()
 
-sphark_cli_tests(cli_tests.py cli 300 bad_inputs overwrite unwritable_output sigkill interrupt restart_rk2 restart_arkode_fixed
+sphark_cli_tests(cli_tests.py cli 300 bad_inputs overwrite unwritable_output sigkill interrupt interrupt_in_setup restart_rk2 restart_arkode_fixed
                  restart_arkode_adaptive blowup_rk2 blowup_arkode logs plot_profiles)
 
 # How the output files are created (issue 15): full disk, -f, concurrent runs, exclusive

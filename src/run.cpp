@@ -636,7 +636,10 @@ RunSummary run(const Scene& scene, const RunOptions& opt) {
   }
   if (log && opt.progress) *log << "\r" << std::string(100, ' ') << "\r";
   parallel::on_every_rank(comm, [&] {
-    if (out) out->close();
+    if (!out) return;
+    // Stopped before it wrote a snapshot: an existing output stays as it was.
+    if (summary.interrupted && !stop_snapshot) out->abandon();
+    else out->close();
   });
 
   summary.end_time = sim.time();

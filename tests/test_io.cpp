@@ -613,6 +613,42 @@ BOOST_FIXTURE_TEST_CASE(replacing_keeps_the_old_files_until_the_first_snapshot, 
   BOOST_TEST(!fs::exists(path + ".lock"));
 }
 
+// abandon(): before the first snapshot the old files stay byte for byte (a plain close() would
+// put the new, snapshot-less file in their place), nothing is left beside them; after it,
+// the same as close().
+BOOST_FIXTURE_TEST_CASE(abandon_before_the_first_snapshot_keeps_the_old_files, NoLeakedHandles) {
+  TempDir dir;
+  const std::string path = dir.file("run.h5");
+  const ParticleArrays old_snap(2, 5, 0), new_snap(2, 4, 1);
+  {
+    SnapshotWriter w(path, 2, 1.4, "old", false);
+    w.write_snapshot(old_snap.data());
+  }
+  const std::string old_h5 = read_text(path), old_xmf = read_text(xdmf_path_for(path));
+  {
+    SnapshotWriter w(path, 2, 1.4, "new", true);
+    w.append_diagnostics({0.0, 0.1, 1, 2, 1.0, {0.0, 0.0, 0.0}, 1.0});
+    w.abandon();
+    BOOST_TEST(!w.is_open());
+    w.abandon();  // idempotent
+  }
+  BOOST_TEST(read_text(path) == old_h5);
+  BOOST_TEST(read_text(xdmf_path_for(path)) == old_xmf);
+  BOOST_TEST(!fs::exists(path + ".tmp"));
+  BOOST_TEST(!fs::exists(path + ".lock"));
+  {
+    SnapshotWriter w(path, 2, 1.4, "new", true);
+    w.write_snapshot(new_snap.data());
+    w.abandon();  // after a snapshot: close()
+  }
+  const OutputFile out = read_output(path);
+  BOOST_TEST(out.case_text == "new");
+  BOOST_TEST_REQUIRE(out.snapshots.size() == 1u);
+  check_snapshot(out.snapshots[0], new_snap);
+  check_xdmf(path, 2, {new_snap});
+  BOOST_TEST(!fs::exists(path + ".lock"));
+}
+
 // Without overwrite the .xmf counts as much as the .h5; a directory or a device is never an
 // output, even with overwrite, and nothing is removed.
 BOOST_FIXTURE_TEST_CASE(both_paths_are_created_exclusively, NoLeakedHandles) {

@@ -1265,6 +1265,13 @@ void SnapshotWriter::close() {
   if (!closed) im.ctx.fail("cannot close the file");
 }
 
+void SnapshotWriter::abandon() {
+  if (!impl_ || !impl_->open) return;
+  if (impl_->committed) return close();
+  QuietHdf5 quiet;
+  impl_->discard();
+}
+
 bool SnapshotWriter::is_open() const { return impl_ && impl_->open; }
 std::size_t SnapshotWriter::snapshot_count() const { return impl_ ? impl_->snapshots : 0; }
 int SnapshotWriter::dimension() const { return impl_ ? impl_->dim : 0; }

@@ -418,6 +418,52 @@ def test_interrupt(tmp):
     print("stopped at t = %.6g and resumed: t = %g, step %d, bitwise the uninterrupted run's" % (t_stop, full[0], full[1]))
 
 
+def caught_signals(pid):
+    """The signals process pid has handlers for (/proc/PID/status SigCgt), or None once it is gone."""
+    try:
+        with open("/proc/%d/status" % pid) as f:
+            for line in f:
+                if line.startswith("SigCgt:"):
+                    mask = int(line.split()[1], 16)
+                    return {s for s in range(1, 64) if mask >> (s - 1) & 1}
+    except OSError:
+        return None
+    return set()
+
+
+def test_interrupt_in_setup(tmp):
+    """SIGTERM during the set-up (10^6 particles: ~0.4 s here) stops the run before its first
+    snapshot: exit 143, one line saying nothing was written, the old output (-f) byte-identical,
+    no lock or temporary left. The signal is sent as soon as the handler is in place (seen in
+    /proc), long before the set-up ends; if the run got past it anyway, the test says so."""
+    out = os.path.join(tmp, "old.h5")
+    code, _, err = run([CASE, "-q", "-o", out] + SMALL + ["--set", "output.times=[0.01]"], tmp)
+    if code != 0:
+        fail("the first run: exit %d: %s" % (code, err))
+    before = {f: open(os.path.join(tmp, f), "rb").read() for f in os.listdir(tmp)}
+    big = os.path.join(SRC, "cases", "shock_tube_2d.toml")
+    p = subprocess.Popen([SPHARK, "run", big, "-f", "-o", out, "--threads", "1", "--set", "particles.count=1000000"],
+                         cwd=tmp, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    while True:
+        caught = caught_signals(p.pid)
+        if caught is None or signal.SIGTERM in caught:
+            break
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=240)
+    if p.returncode != 128 + signal.SIGTERM:
+        fail("SIGTERM in the set-up: exit %s, expected 143: %s" % (p.returncode, err))
+    said = [l for l in err.splitlines() if l.startswith("sphark: interrupted (SIGTERM)")]
+    if len(said) != 1:
+        fail("SIGTERM in the set-up: expected one 'sphark: interrupted (SIGTERM)' line: %s" % err)
+    elif "before the first step; nothing written" not in said[0]:
+        fail("the set-up ended before the signal came (the machine too loaded for this test?): %s" % said[0])
+    after = {f: open(os.path.join(tmp, f), "rb").read() for f in os.listdir(tmp)}
+    if after != before:
+        fail("SIGTERM in the set-up changed the directory: %s -> %s" % (sorted(before), sorted(after)))
+    print("SIGTERM in the set-up: exit 143, %s; the old output byte-identical, nothing left beside it"
+          % (said[0].strip() if said else "?"))
+
+
 def restart_test(tmp, sets, bitwise):
     times = ["--set", "output.times=[0.05, 0.1, 0.15]"]
     code, _, err = run([CASE, "-q", "-o", "full.h5"] + SMALL + sets + times, tmp)

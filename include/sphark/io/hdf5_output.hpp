@@ -148,6 +148,11 @@ class SnapshotWriter {
   // yet) and releases the lock. Idempotent.
   void close();
 
+  // Before the first snapshot: closes without putting the file in place — an existing output
+  // stays as it was, the temporary is removed, the lock released (a run stopped before it
+  // wrote anything: run.hpp RunOptions::interrupt). After it, close(). Collective like close().
+  void abandon();
+
   bool is_open() const;
   std::size_t snapshot_count() const;
   int dimension() const;

@@ -64,8 +64,6 @@ std::string format_duration(double s) {
   return o.str();
 }
 
-// The observers of `sphark run`: snapshots at the output times (and at the start), a
-// diagnostics row and the wall check after every step, the verbose line and the progress line.
 // Thrown by the observers when RunOptions::interrupt asks the run to stop; before_first_step:
 // nothing of this run has been written yet.
 struct Interrupted {
@@ -73,6 +71,9 @@ struct Interrupted {
   bool before_first_step;
 };
 
+// The observers of `sphark run`: snapshots at the output times (and at the start), a
+// diagnostics row, the wall check and the stop request after every step, the verbose line and
+// the progress line.
 class RunObservers final : public Observer {
  public:
   // out: the one file, every rank's writer in a decomposed run (each writes its rows).

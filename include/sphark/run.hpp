@@ -43,9 +43,9 @@ struct RunOptions {
   // (domain decomposition, issue 13): run() refuses it with std::invalid_argument, before it
   // touches any file.
   parallel::Communicator communicator;
-  // A request to stop: the number of a signal, or any nonzero int, stored by the caller — the
-  // CLI's handlers of SIGINT, SIGTERM, SIGHUP and SIGXCPU (docs/restart-and-failures.md
-  // "Interrupted runs"). run() looks at it after every step (on several ranks: every rank at
+  // A request to stop: the number of the signal that asks it (the message names it; any
+  // nonzero value stops), stored by the caller — the CLI's handlers of SIGINT, SIGTERM, SIGHUP
+  // and SIGXCPU (docs/restart-and-failures.md "Interrupted runs"). run() looks at it after every step (on several ranks: every rank at
   // the same step, a collective maximum, so one rank's request stops all); once it is nonzero
   // it writes the state that step reached as a last snapshot (a restart point) and returns,
   // summary.interrupted = the value. A request before the first step writes nothing new.

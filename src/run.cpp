@@ -115,14 +115,22 @@ class RunObservers final : public Observer {
                               tot.momentum, tot.energy});
     if (log_ && opt_.verbosity == Verbosity::verbose)
       *log_ << "step " << sim.step() << " t = " << sim.time() << " dt = " << sim.integrator().last_step() << "\n";
-    if (log_ && opt_.progress && Clock::now() - last_progress_ > std::chrono::milliseconds(500)) {
+    // The live line (a terminal), redrawn every 0.5 s; or a line of its own every
+    // progress_every seconds (a log file).
+    const bool live = opt_.progress;
+    const bool lines = !live && opt_.verbosity == Verbosity::normal && opt_.progress_every > 0.0;
+    if (log_ && (live || lines) &&
+        Clock::now() - last_progress_ > std::chrono::duration<double>(live ? 0.5 : opt_.progress_every)) {
       last_progress_ = Clock::now();
       const double elapsed = std::chrono::duration<double>(last_progress_ - wall0_).count();
       const double t_end = sim.scene().end_time();
       const double frac = (sim.time() - sim.start_time()) / (t_end - sim.start_time());
-      *log_ << "\r  t = " << std::setprecision(4) << sim.time() << " / " << t_end << "  step " << sim.step()
-            << "  dt = " << std::setprecision(3) << sim.integrator().last_step() << "  n = " << summary_.particles
-            << "  left ~" << format_duration(frac > 0 ? elapsed * (1 - frac) / frac : 0.0) << "    " << std::flush;
+      *log_ << (live ? "\r  " : "sphark: ") << "t = " << std::setprecision(4) << sim.time() << " / " << t_end
+            << "  step " << sim.step() << "  dt = " << std::setprecision(3) << sim.integrator().last_step()
+            << "  n = " << summary_.particles << (live ? "" : "  elapsed " + format_duration(elapsed))
+            << "  left ~" << format_duration(frac > 0 ? elapsed * (1 - frac) / frac : 0.0);
+      if (live) *log_ << "    " << std::flush;
+      else *log_ << "\n";
     }
     // A stop request is honoured between steps: the state is then a complete step's.
     if (const int sig = interrupt_requested(sim)) throw Interrupted{sig, false};

@@ -29,6 +29,9 @@ struct RunOptions {
   int threads = 0;             // 0: OpenMP's default (OMP_NUM_THREADS)
   Verbosity verbosity = Verbosity::normal;
   bool progress = false;       // a live progress line (the CLI sets it when stderr is a terminal)
+  // Without the live line (a log file, a batch job's output), at normal verbosity: a progress
+  // line every this many seconds of wall time (0: none). The CLI's --progress-every.
+  double progress_every = 60.0;
   std::ostream* log = nullptr; // messages (stderr in the CLI); nullptr: silent
   // Restart: continue from snapshot `restart_snapshot` of the earlier output `restart`
   // (negative: counted from the end, −1 = the last). The state, time, step and ids come from

@@ -41,7 +41,7 @@ void handle_stop_signals() {
 
 int run_command(const std::string& case_path, const std::vector<std::string>& sets, const std::string& output,
                 bool force, int threads, bool quiet, bool verbose, const std::string& restart,
-                long restart_snapshot) {
+                long restart_snapshot, double progress_every) {
   // On several ranks every rank meets the same error (the same case, or rank 0's files: run.cpp)
   // and rank 0 says it.
   const bool say = ::sphark::parallel::Communicator::world().is_root();
@@ -64,6 +64,7 @@ int run_command(const std::string& case_path, const std::vector<std::string>& se
   opt.threads = threads;
   opt.verbosity = quiet ? ::sphark::Verbosity::quiet : verbose ? ::sphark::Verbosity::verbose : ::sphark::Verbosity::normal;
   opt.progress = isatty(fileno(stderr)) != 0;
+  opt.progress_every = progress_every;
   opt.log = &std::cerr;
   opt.restart = restart;
   opt.restart_snapshot = restart_snapshot;
@@ -101,6 +102,7 @@ Command add_run(CLI::App& app) {
     int threads = 0;
     std::string restart;
     long restart_snapshot = -1;
+    double progress_every = 60.0;
   };
   auto o = std::make_shared<Options>();
   auto* run = app.add_subcommand("run", "Run a case file; writes FILE.h5 and FILE.xmf (ParaView).");
@@ -114,6 +116,10 @@ Command add_run(CLI::App& app) {
       ->check(whole_number(0, max_threads));
   auto* q = run->add_flag("-q,--quiet", o->quiet, "No messages but errors");
   run->add_flag("-v,--verbose", o->verbose, "A line per step")->excludes(q);
+  run->add_option("--progress-every", o->progress_every,
+                  "When stderr is not a terminal (a log file): a progress line every SECONDS of wall time "
+                  "(default 60; 0: none)")
+      ->check(real_number(0.0, 1e9, false));
   auto* r = run->add_option("--restart", o->restart,
                             "Continue from a snapshot of an earlier output FILE (state, time, step; the physics "
                             "of CASE must be that of the case stored in FILE; its output.times may extend the run)")
@@ -127,7 +133,7 @@ Command add_run(CLI::App& app) {
   return [run, o]() -> int {
     if (!*run) return -1;
     return run_command(o->case_path, o->sets, o->output, o->force, o->threads, o->quiet,
-                       o->verbose, o->restart, o->restart_snapshot);
+                       o->verbose, o->restart, o->restart_snapshot, o->progress_every);
   };
 }
 

@@ -112,6 +112,9 @@ BAD = [
      ["--restart-snapshot", "'1.5'", "whole number"]),
     ("run --restart-snapshot abc", RUN + ["--restart", "st.h5", "--restart-snapshot", "abc"], 2,
      ["--restart-snapshot", "'abc'"]),
+    ("run --progress-every -1", RUN + ["--progress-every", "-1"], 2, ["--progress-every", "'-1'", "from 0 to 1e9"]),
+    ("run --progress-every nan", RUN + ["--progress-every", "nan"], 2, ["--progress-every", "'nan'", "from 0 to 1e9"]),
+    ("run --progress-every abc", RUN + ["--progress-every", "abc"], 2, ["--progress-every", "'abc'"]),
     # --- bench rhs
     ("rhs --dims 4", with_option(RHS, "--dims", "4"), 2, ["sphark bench rhs: --dims", "'4'", "1, 2, 3"]),
     ("rhs --dims 0", with_option(RHS, "--dims", "0"), 2, ["--dims", "'0'", "1, 2, 3"]),

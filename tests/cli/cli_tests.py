@@ -607,6 +607,23 @@ def test_logs(tmp):
             fail("summary lacks %r: %s" % (needle, lines[1]))
     if "\r" in err:
         fail("progress line written to a non-terminal")
+    # Not a terminal (a batch job's log): a progress line of its own every --progress-every
+    # seconds (60 by default: none above, in a run of well under a second), its t growing.
+    long_run = [CASE, "-o", "c.h5", "-f", "--set", "particles.count=3000", "--set", "output.times=[0.3]"]
+    code, _, err = run(long_run + ["--progress-every", "0.05"], tmp)
+    prog_log = [l for l in err.splitlines() if l.startswith("sphark: t = ")]
+    ts = [float(l.split()[3]) for l in prog_log]
+    if code != 0 or len(prog_log) < 2 or ts != sorted(ts) or "\r" in err:
+        fail("--progress-every 0.05: expected >= 2 progress lines, t increasing, no \\r: %r" % err[-1500:])
+    for needle in ["/ 0.3", "step ", "dt = ", "n = 3000", "elapsed ", "left ~"]:
+        if prog_log and needle not in prog_log[-1]:
+            fail("progress line lacks %r: %r" % (needle, prog_log[-1]))
+    code, _, err = run(long_run + ["--progress-every", "0.05", "-q"], tmp)
+    if code != 0 or err.strip():
+        fail("--quiet --progress-every printed something: %r" % err)
+    code, _, err = run(long_run + ["--progress-every", "0"], tmp)
+    if code != 0 or [l for l in err.splitlines() if l.startswith("sphark: t = ")]:
+        fail("--progress-every 0 printed progress lines: %r" % err[-1500:])
     code, _, err = run(args + ["--verbose"], tmp)
     steps = [l for l in err.splitlines() if l.startswith("step ")]
     n = int(re.search(r"done: (\d+) steps", err).group(1))
@@ -627,6 +644,7 @@ def test_logs(tmp):
             fail("progress line lacks %r: %r" % (needle, prog[-1]))
     print("quiet: silent; normal: header + summary: %s" % lines[1])
     print("verbose: %d step lines; terminal progress: %r" % (len(steps), prog[-1].strip()))
+    print("log file, --progress-every 0.05: %d lines, the last %r" % (len(ts), prog_log[-1] if prog_log else None))
 
 
 def test_plot_profiles(tmp):

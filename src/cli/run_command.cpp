@@ -85,6 +85,9 @@ int run_command(const std::string& case_path, const std::vector<std::string>& se
     return summary.failed ? ::sphark::exit_run_failed : ::sphark::exit_ok;
   } catch (const ::sphark::CaseError& e) {
     if (say) std::cerr << "sphark: " << e.what() << "\n";
+    // A restart file whose read a stop signal ended (io/isolated_read.cpp): the run was
+    // interrupted, not given a bad file.
+    if (const int sig = interrupt_request.load(std::memory_order_relaxed)) return ::sphark::exit_interrupted_base + sig;
     return ::sphark::exit_bad_input;
   } catch (const std::exception& e) {
     if (say) std::cerr << "sphark: " << e.what() << "\n";

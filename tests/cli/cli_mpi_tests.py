@@ -355,11 +355,11 @@ def rank_pid(parent, rank):
     return None
 
 
-def test_rank_killed(tmp):
-    # Rank 1 of 2 killed (SIGKILL) in the middle of a run: mpirun ends the job (no rank waits
-    # for it forever), and the file rank 0 was writing opens, every snapshot in it complete.
-    # 3000 particles, a snapshot every 0.01 to t = 50 (the run cannot end before the kill).
-    out = os.path.join(tmp, "killed.h5")
+def signal_rank_mid_run(tmp, out, sig, what):
+    """mpirun -np 2 of shock_tube_2d (3000 particles, a snapshot every 0.01 to t = 50: the run
+    cannot end before the signal) into out; once its .xmf lists 3 snapshots, rank 1 alone is
+    sent sig. Returns (snapshots listed then, mpirun's exit status, its stderr), or None after
+    a fail() (the run ended first, rank 1 not found, or the job not over within 60 s)."""
     xmf = out[:-3] + ".xmf"
     times = "[" + ",".join("%.2f" % (0.01 * k) for k in range(1, 5001)) + "]"
     cmd = [mpirun(), "--oversubscribe", "--bind-to", "none", "-np", "2", SPHARK, "run",
@@ -373,24 +373,36 @@ def test_rank_killed(tmp):
         if os.path.exists(xmf):  # replaced atomically (rename) after each flushed snapshot
             listed = len(base.xmf_grids(xmf))
     if p.poll() is not None or listed < 3:
-        fail("the run ended (exit %s) or listed %d snapshots in %g s before it was killed" % (p.poll(), listed, waited))
+        fail("the run ended (exit %s) or listed %d snapshots in %g s before rank 1 was %s" %
+             (p.poll(), listed, waited, what))
         p.kill()
-        return
+        return None
     victim = rank_pid(p.pid, 1)
     if victim is None:
         p.kill()
         fail("rank 1 of mpirun %d not found" % p.pid)
-        return
-    os.kill(victim, signal.SIGKILL)
+        return None
+    os.kill(victim, sig)
     try:
         _, err = p.communicate(timeout=60)
     except subprocess.TimeoutExpired:
         p.kill()
-        fail("rank 1 killed: the job did not end within 60 s (rank 0 waits for it?)")
-        return
+        fail("rank 1 %s: the job did not end within 60 s (rank 0 waits for it?)" % what)
+        return None
     if p.returncode == 0:
-        fail("rank 1 killed: mpirun exit 0")
-    grids = base.xmf_grids(xmf)
+        fail("rank 1 %s: mpirun exit 0" % what)
+    return listed, p.returncode, err
+
+
+def test_rank_killed(tmp):
+    # Rank 1 of 2 killed (SIGKILL) in the middle of a run: mpirun ends the job (no rank waits
+    # for it forever), and the file rank 0 was writing opens, every snapshot in it complete.
+    out = os.path.join(tmp, "killed.h5")
+    ran = signal_rank_mid_run(tmp, out, signal.SIGKILL, "killed")
+    if ran is None:
+        return
+    listed, code, _ = ran
+    grids = base.xmf_grids(out[:-3] + ".xmf")
     snaps = base.snapshots(out)
     if not len(grids) >= 3 or not len(grids) <= len(snaps) <= len(grids) + 1:
         fail("the .xmf lists %d snapshots, the file has %d" % (len(grids), len(snaps)))
@@ -399,7 +411,7 @@ def test_rank_killed(tmp):
         if abs(t - 0.01 * k) > 1e-12 or len(d["density"]) != n or n < 2000 or not np.all(np.isfinite(d["density"])):
             fail("snapshot %d: t = %g, %d particles" % (k, t, len(d["density"])))
     print("rank 1 killed after %d snapshots listed: mpirun exit %d; the file opens with %d complete snapshots (last t = %g)"
-          % (listed, p.returncode, len(snaps), snaps[-1][0]))
+          % (listed, code, len(snaps), snaps[-1][0]))
 
 
 def test_rank_interrupted(tmp):
@@ -408,36 +420,10 @@ def test_rank_interrupted(tmp):
     # that state as a snapshot beside the complete ones before it, rank 0 says so once, and each
     # rank exits 143 (mpirun then reports a failure of its own).
     out = os.path.join(tmp, "stopped.h5")
-    xmf = out[:-3] + ".xmf"
-    times = "[" + ",".join("%.2f" % (0.01 * k) for k in range(1, 5001)) + "]"
-    cmd = [mpirun(), "--oversubscribe", "--bind-to", "none", "-np", "2", SPHARK, "run",
-           os.path.join(SRC, "cases", "shock_tube_2d.toml"), "--threads", "1", "-q", "-o", out,
-           "--set", "particles.count=3000", "--set", "output.times=" + times]
-    p = subprocess.Popen(cmd, cwd=tmp, env=MPI_ENV, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    listed, waited = 0, 0.0
-    while listed < 3 and p.poll() is None and waited < 120:
-        time.sleep(0.05)
-        waited += 0.05
-        if os.path.exists(xmf):
-            listed = len(base.xmf_grids(xmf))
-    if p.poll() is not None or listed < 3:
-        fail("the run ended (exit %s) or listed %d snapshots in %g s before the signal" % (p.poll(), listed, waited))
-        p.kill()
+    ran = signal_rank_mid_run(tmp, out, signal.SIGTERM, "sent SIGTERM")
+    if ran is None:
         return
-    victim = rank_pid(p.pid, 1)
-    if victim is None:
-        p.kill()
-        fail("rank 1 of mpirun %d not found" % p.pid)
-        return
-    os.kill(victim, signal.SIGTERM)
-    try:
-        _, err = p.communicate(timeout=60)
-    except subprocess.TimeoutExpired:
-        p.kill()
-        fail("rank 1 sent SIGTERM: the job did not end within 60 s")
-        return
-    if p.returncode == 0:
-        fail("rank 1 sent SIGTERM: mpirun exit 0")
+    listed, code, err = ran
     said = [l for l in err.splitlines() if l.startswith("sphark: interrupted (SIGTERM)")]
     if len(said) != 1 or "--restart " + out not in said[0]:
         fail("expected one line 'sphark: interrupted (SIGTERM) ... --restart %s' (rank 0's): %s" % (out, err[-2000:]))
@@ -449,9 +435,9 @@ def test_rank_interrupted(tmp):
     t_last = snaps[-1][0] if snaps else -1.0
     if len(snaps) < listed or not (snaps[-2][0] < t_last < snaps[-2][0] + 0.01) or len(snaps[-1][2]["density"]) != n:
         fail("the last snapshot (t = %g) is not the stopped state after t = %g" % (t_last, snaps[-2][0] if len(snaps) > 1 else -1))
-    if len(base.xmf_grids(xmf)) != len(snaps):
-        fail("the .xmf lists %d snapshots, the file has %d" % (len(base.xmf_grids(xmf)), len(snaps)))
-    print("rank 1 sent SIGTERM after %d snapshots listed: mpirun exit %d; %s" % (listed, p.returncode, said[0] if said else "?"))
+    if len(base.xmf_grids(out[:-3] + ".xmf")) != len(snaps):
+        fail("the .xmf lists %d snapshots, the file has %d" % (len(base.xmf_grids(out[:-3] + ".xmf")), len(snaps)))
+    print("rank 1 sent SIGTERM after %d snapshots listed: mpirun exit %d; %s" % (listed, code, said[0] if said else "?"))
 
 
 def test_output_np3(tmp):
